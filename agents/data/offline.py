@@ -1,0 +1,106 @@
+"""An offline dataset ready for training: episodes with their windows, frames at the network's input
+size, and the seeded 7:1:2 split by episode."""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import torch
+
+from agents.data.frames import to_model_frames
+from agents.data.splits import SPLITS, split_episodes
+from agents.data.windows import EpisodeWindows, episode_windows
+
+
+@dataclass
+class EpisodeData:
+    """One episode's arrays as training needs them. ``frames`` is None when not loaded."""
+
+    index: int
+    attrs: dict[str, Any]
+    speed: np.ndarray          # [T] float32, m/s
+    command: np.ndarray        # [T] int64
+    noise: np.ndarray          # [T] bool
+    expert_action: np.ndarray  # [T,3] float32: steer, throttle, brake
+    windows: EpisodeWindows
+    frames: torch.Tensor | None = field(default=None, repr=False)  # [T,3,H,W] uint8
+
+    @property
+    def weather(self) -> str:
+        return str(self.attrs.get("weather", "unknown"))
+
+    @property
+    def dt(self) -> float:
+        return float(self.attrs.get("dt", 1.0 / 15.0))
+
+    def __len__(self) -> int:
+        return len(self.command)
+
+
+class OfflineData:
+    """Episodes of a ``vtg_gym.dataset`` directory, split 7:1:2 (or ``ratios``) by episode with ``seed``.
+
+    ``frame_size`` (H, W) is the network input; frames are loaded (and resized) only for the episodes
+    of ``frame_splits``, so an evaluation does not hold the training images.
+    """
+
+    def __init__(self, path: str | os.PathLike, frame_size: tuple[int, int] | None,
+                 ratios: Sequence[float] = (0.7, 0.1, 0.2), seed: int = 0,
+                 frame_splits: Iterable[str] = SPLITS):
+        from vtg_gym.dataset import load  # the dataset format belongs to vtg_gym
+
+        self.path = os.fspath(path)
+        self.dataset = load(path)
+        if len(self.dataset) == 0:
+            raise ValueError(f"dataset {self.path} has no episodes")
+        self.frame_size = frame_size
+        self.ratios = tuple(float(r) for r in ratios)
+        self.seed = seed
+        frame_splits = set(frame_splits)
+        unknown = frame_splits - set(SPLITS)
+        if unknown:
+            raise ValueError(f"unknown splits {sorted(unknown)}; valid: {SPLITS}")
+        self.episodes: list[EpisodeData] = []
+        raw_weather: list[str] = []
+        for i in range(len(self.dataset)):
+            ep = self.dataset[i]
+            raw_weather.append(str(ep.attrs.get("weather", "unknown")))
+            self.episodes.append(EpisodeData(
+                index=i, attrs=dict(ep.attrs),
+                speed=np.asarray(ep["speed"], np.float32),
+                command=np.asarray(ep["command"], np.int64),
+                noise=np.asarray(ep["noise"], bool),
+                expert_action=np.asarray(ep["expert_action"], np.float32),
+                windows=episode_windows(ep["position"], ep["yaw"], ep["speed"], ep["noise"]),
+            ))
+        self.splits = split_episodes(raw_weather, self.ratios, seed)
+        self.split_of = {i: s for s, idx in self.splits.items() for i in idx}
+        if frame_size is not None:
+            for s in frame_splits:
+                for i in self.splits[s]:
+                    self.load_frames(i)
+
+    def load_frames(self, index: int) -> torch.Tensor:
+        """Frames of episode ``index`` at the network input size (loaded once, then kept)."""
+        ep = self.episodes[index]
+        if ep.frames is None:
+            if self.frame_size is None:
+                raise ValueError("this OfflineData was opened without a frame size")
+            ep.frames = to_model_frames(self.dataset[index]["image"], *self.frame_size)
+        return ep.frames
+
+    def raw_images(self, index: int) -> np.ndarray:
+        """The episode's camera images at their recorded size, uint8 [T,H,W,3] (read from disk)."""
+        return np.asarray(self.dataset[index]["image"])
+
+    def split(self, name: str) -> list[EpisodeData]:
+        if name not in self.splits:
+            raise ValueError(f"unknown split {name!r}; valid: {SPLITS}")
+        return [self.episodes[i] for i in self.splits[name]]
+
+    def weathers(self) -> list[str]:
+        return sorted({ep.weather for ep in self.episodes})

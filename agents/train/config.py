@@ -1,0 +1,76 @@
+"""The training command line: ``python -m agents.train --model NAME --data PATH --out DIR [...]``.
+
+Every field below is a flag; its docstring is its ``--help``. The chosen model's own config fields
+(input size, width multiplier, layer sizes) are added as flags too: see ``--model NAME --help``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Literal
+
+from agents import registry
+
+
+@dataclass
+class TrainConfig:
+    """Train one model of the registry on a vtg_gym dataset (open loop)."""
+
+    model: str = field(metadata={"choices": registry.names})
+    """Model to train (from the registry)."""
+    data: str
+    """Dataset directory written by `python -m vtg_gym.collect` (or `python -m agents.data.synthetic`)."""
+    out: str
+    """Run directory: best.pt, last.pt, log.csv, steps.csv, run.json."""
+    epochs: int = 30
+    """Maximum number of epochs (passes over the training samples)."""
+    batch_size: int = 24
+    """Samples per optimiser step. Each batch holds one command (each branch trains on its own data)."""
+    clip_len: int = 12
+    """Samples per contiguous clip; a batch packs batch_size / clip_len clips (1 = fully random samples)."""
+    sample_stride: int = 2
+    """Steps between consecutive samples of a clip (2: neighbours share 11 of 12 frames)."""
+    shared_frames: bool = True
+    """Compute each distinct frame's CNN features once per batch (off: every window on its own)."""
+    lr: float = 1e-4
+    """Adam learning rate (the paper: 1e-4)."""
+    patience: int = 5
+    """Early stopping: epochs without a lower validation loss before training stops."""
+    seed: int = 0
+    """Seed of the split, the initial weights, the batch order and dropout."""
+    split: tuple[float, float, float] = (0.7, 0.1, 0.2)
+    """Train, validation, test ratios, by episode (stratified by weather)."""
+    max_steps: int = 0
+    """Stop after this many optimiser steps in total (0: no limit)."""
+    image_stats: Literal["data", "imagenet"] = "data"
+    """Image normalisation: channel mean/std of the training frames, or ImageNet's (for pretrained weights)."""
+    pretrained_backbone: str = ""
+    """File with torchvision MobileNet-V2 weights to start every frame encoder from ('' = from scratch)."""
+    recovery_margin_s: float = 2.0
+    """cilrs only: steps within this many seconds after a perturbation are recovery, left out [s]."""
+    threads: int = 0
+    """torch CPU threads (0: torch's default)."""
+    checkpoint_every_s: float = 300.0
+    """Also write last.pt mid-epoch every this many seconds, so an interruption loses little [s]."""
+    resume: bool = False
+    """Continue the run in --out from its last.pt (model, optimiser, position in the epoch)."""
+    progress: bool = True
+    """Show a progress bar."""
+
+    def __post_init__(self) -> None:
+        valid = registry.names()
+        if self.model not in valid:
+            raise ValueError(f"unknown model {self.model!r}; valid models: {', '.join(valid)}")
+        for name in ("epochs", "batch_size", "clip_len", "sample_stride"):
+            if getattr(self, name) < 1:
+                raise ValueError(f"--{name.replace('_', '-')} must be >= 1, got {getattr(self, name)}")
+        if self.batch_size < 2:
+            raise ValueError("--batch-size must be >= 2 (batch norm needs two samples per branch)")
+        if self.lr <= 0:
+            raise ValueError(f"--lr must be positive, got {self.lr}")
+        if self.patience < 1 or self.max_steps < 0 or self.threads < 0:
+            raise ValueError("--patience must be >= 1, --max-steps and --threads >= 0")
+        if len(self.split) != 3 or min(self.split) < 0 or self.split[0] <= 0:
+            raise ValueError(f"--split needs three non-negative ratios with train > 0, got {self.split}")
+        if self.recovery_margin_s < 0 or self.checkpoint_every_s <= 0:
+            raise ValueError("--recovery-margin-s must be >= 0 and --checkpoint-every-s > 0")

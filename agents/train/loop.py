@@ -1,0 +1,255 @@
+"""The training loop: Adam, per-command batches, validation each epoch, early stopping, checkpoints
+of the best and the last state, resume, a progress bar and CSV logs.
+
+Nothing finished is lost on an interruption: ``last.pt`` is written after every epoch, every
+``checkpoint_every_s`` seconds within an epoch, and on Ctrl-C; ``--resume`` continues from it at the
+same batch of the same epoch, with the same batch order and RNG state as an uninterrupted run.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+import torch
+from tqdm import tqdm
+
+from agents import registry
+from agents.data.offline import OfflineData
+from agents.dataclass_cli import as_dict, from_dict
+from agents.train.checkpoint import CheckpointError, model_from_checkpoint, read_checkpoint, save_checkpoint
+from agents.train.config import TrainConfig
+from agents.train.csv_log import CsvLog
+from agents.train.tasks import TASKS
+
+BEST, LAST = "best.pt", "last.pt"
+EPOCH_FIELDS = ["epoch", "step", "train_loss", "val_loss", "best_val", "samples_per_s", "epoch_s", "lr"]
+STEP_FIELDS = ["step", "epoch", "loss", "samples_per_s", "elapsed_s"]
+STEP_LOG_EVERY = 10
+#: Options a resumed run may change; every other option comes from the checkpoint.
+RESUME_OVERRIDES = ("data", "epochs", "max_steps", "patience", "threads", "checkpoint_every_s", "progress", "resume")
+
+
+@dataclass
+class TrainResult:
+    out: Path
+    epochs: int
+    steps: int
+    best_val: float
+    best_epoch: int
+    stop_reason: str
+    history: list[dict[str, Any]] = field(default_factory=list)
+
+    @property
+    def best_path(self) -> Path:
+        return self.out / BEST
+
+    @property
+    def last_path(self) -> Path:
+        return self.out / LAST
+
+
+def _fresh_state(cfg: TrainConfig) -> dict[str, Any]:
+    return {"config": as_dict(cfg), "epoch": 0, "batch_in_epoch": 0, "step": 0, "best_val": math.inf,
+            "best_epoch": -1, "bad_epochs": 0, "epoch_loss_sum": 0.0, "epoch_samples": 0,
+            "history": [], "finished": False, "stop_reason": "", "optimizer": None, "torch_rng": None}
+
+
+def _epoch_seed(seed: int, epoch: int) -> int:
+    return (seed * 1_000_003 + epoch * 7919 + 17) % (2 ** 63)
+
+
+def evaluate_loss(task: Any, model: torch.nn.Module, data: OfflineData, split: str) -> float:
+    """Sample-weighted mean loss over ``split`` in eval mode (nan if the split has no samples)."""
+    model.eval()
+    total, n = 0.0, 0
+    with torch.no_grad():
+        for item in task.plan(data, split, None):
+            batch = task.batch(data, item)
+            total += float(task.loss(model, batch)) * len(batch)
+            n += len(batch)
+    return total / n if n else math.nan
+
+
+def run_training(cfg: TrainConfig, model_cfg: Any | None = None, log: Callable[[str], None] = print) -> TrainResult:
+    """Train ``cfg.model``; ``model_cfg`` (the model's config dataclass) defaults to the registry's."""
+    out = Path(cfg.out)
+    last_path = out / LAST
+    doc = None
+    if last_path.exists():
+        if not cfg.resume:
+            raise FileExistsError(f"{out} already holds a run ({LAST}); pass --resume to continue it "
+                                  "or choose another --out")
+        doc = read_checkpoint(last_path)
+        if doc["model"]["name"] != cfg.model:
+            raise CheckpointError(f"{last_path} is a {doc['model']['name']!r} run, not {cfg.model!r}")
+        saved = from_dict(TrainConfig, doc["train"]["config"], what=f"{last_path} train config")
+        cfg = replace(saved, **{k: getattr(cfg, k) for k in RESUME_OVERRIDES})
+    elif cfg.resume:
+        log(f"no {LAST} in {out}: starting a new run")
+    out.mkdir(parents=True, exist_ok=True)
+    torch.set_flush_denormal(True)  # denormal floats in the LSTM / BN can slow CPU steps by 2-3x
+    if cfg.threads:
+        torch.set_num_threads(cfg.threads)
+    spec = registry.get(cfg.model)
+
+    torch.manual_seed(cfg.seed)
+    if doc is not None:
+        model, model_cfg = model_from_checkpoint(doc, last_path)
+        state = {**_fresh_state(cfg), **doc["train"], "config": as_dict(cfg)}
+    else:
+        model_cfg = spec.config_cls() if model_cfg is None else model_cfg
+        model = spec.make(model_cfg)
+        state = _fresh_state(cfg)
+        if cfg.pretrained_backbone:
+            for trunk in (m for m in model.modules() if hasattr(m, "load_pretrained")):
+                trunk.load_pretrained(cfg.pretrained_backbone)
+
+    data = OfflineData(cfg.data, (model_cfg.input_height, model_cfg.input_width), cfg.split, cfg.seed,
+                       frame_splits=("train", "val"))
+    task = TASKS[spec.task](cfg, spec.samples)
+    log(f"{spec.name}: {spec.summary}")
+    log(task.describe(data))
+    if doc is None:
+        task.fit_normalizers(model, data)
+    optimizer = torch.optim.Adam(model.parameters(), lr=cfg.lr)
+    if state["optimizer"] is not None:
+        optimizer.load_state_dict(state["optimizer"])
+    _write_run_info(out, cfg, spec.name, model_cfg, model)
+
+    epoch_log = CsvLog(out / "log.csv", EPOCH_FIELDS)
+    step_log = CsvLog(out / "steps.csv", STEP_FIELDS)
+    epoch_log.keep_until("step", state["step"])
+    step_log.keep_until("step", state["step"])
+
+    def checkpoint(path: Path) -> None:
+        state["optimizer"] = optimizer.state_dict()
+        state["torch_rng"] = torch.get_rng_state()
+        save_checkpoint(path, spec.name, model_cfg, model, state)
+
+    more_steps = not cfg.max_steps or state["step"] < cfg.max_steps
+    if state["finished"] and state["stop_reason"] in ("epochs", "max_steps") and more_steps \
+            and state["epoch"] < cfg.epochs:
+        state["finished"] = False  # more epochs or steps were asked for
+    if state["finished"] or not more_steps or state["epoch"] >= cfg.epochs:
+        log(f"run in {out} already finished ({state['stop_reason'] or 'limits reached'}); nothing to do")
+        return _result(out, state)
+
+    start_time = time.perf_counter()
+    last_save = start_time
+    try:
+        while state["epoch"] < cfg.epochs:
+            epoch = state["epoch"]
+            plan = task.plan(data, "train", epoch)
+            if not plan:
+                raise ValueError("no training batches: the training split has fewer than 2 samples per command")
+            if state["batch_in_epoch"] == 0:
+                torch.manual_seed(_epoch_seed(cfg.seed, epoch))
+                state["epoch_loss_sum"], state["epoch_samples"] = 0.0, 0
+            else:
+                torch.set_rng_state(state["torch_rng"])
+            model.train()
+            epoch_start = time.perf_counter()
+            done_samples = 0
+            window_loss, window_n, window_t = 0.0, 0, time.perf_counter()
+            bar = tqdm(total=len(plan), initial=state["batch_in_epoch"], disable=not cfg.progress,
+                       desc=f"{spec.name} epoch {epoch + 1}/{cfg.epochs}", unit="batch", leave=False)
+            hit_max = False
+            for i in range(state["batch_in_epoch"], len(plan)):
+                batch = task.batch(data, plan[i])
+                loss = task.loss(model, batch)
+                optimizer.zero_grad(set_to_none=True)
+                loss.backward()
+                optimizer.step()
+                value = float(loss.detach())
+                if not math.isfinite(value):
+                    raise FloatingPointError(f"training loss became {value} at step {state['step'] + 1}")
+                n = len(batch)
+                state["step"] += 1
+                state["batch_in_epoch"] = i + 1
+                state["epoch_loss_sum"] += value * n
+                state["epoch_samples"] += n
+                done_samples += n
+                window_loss += value * n
+                window_n += n
+                rate = done_samples / max(time.perf_counter() - epoch_start, 1e-9)
+                bar.update(1)
+                bar.set_postfix(loss=f"{value:.4f}", samples_s=f"{rate:.1f}")
+                if state["step"] % STEP_LOG_EVERY == 0:
+                    now = time.perf_counter()
+                    step_log.append({"step": state["step"], "epoch": epoch, "loss": window_loss / window_n,
+                                     "samples_per_s": window_n / max(now - window_t, 1e-9),
+                                     "elapsed_s": now - start_time})
+                    window_loss, window_n, window_t = 0.0, 0, now
+                if time.perf_counter() - last_save > cfg.checkpoint_every_s:
+                    checkpoint(last_path)
+                    last_save = time.perf_counter()
+                if cfg.max_steps and state["step"] >= cfg.max_steps:
+                    hit_max = True
+                    break
+            bar.close()
+            epoch_s = time.perf_counter() - epoch_start
+            train_loss = state["epoch_loss_sum"] / max(state["epoch_samples"], 1)
+            val_loss = evaluate_loss(task, model, data, "val")
+            score = val_loss if math.isfinite(val_loss) else train_loss
+            partial = state["batch_in_epoch"] < len(plan)  # stopped by --max-steps within the epoch
+            progress = epoch + state["batch_in_epoch"] / len(plan)
+            if not partial:  # a partial epoch keeps its position, so --resume finishes it
+                state["epoch"] += 1
+                state["batch_in_epoch"] = 0
+            improved = score < state["best_val"]
+            if improved:
+                state["best_val"], state["best_epoch"], state["bad_epochs"] = score, epoch, 0
+            else:
+                state["bad_epochs"] += 1
+            row = {"epoch": round(progress, 4), "step": state["step"], "train_loss": train_loss, "val_loss": val_loss,
+                   "best_val": state["best_val"], "samples_per_s": done_samples / max(epoch_s, 1e-9),
+                   "epoch_s": epoch_s, "lr": cfg.lr}
+            state["history"].append({k: float(v) for k, v in row.items()})
+            epoch_log.append(row)
+            log(f"epoch {progress:.4g}: train loss {train_loss:.4f}, val loss {val_loss:.4f}"
+                f"{' (best)' if improved else ''}, {row['samples_per_s']:.1f} samples/s")
+            stop = ""
+            if hit_max:
+                stop = "max_steps"
+            elif state["bad_epochs"] >= cfg.patience:
+                stop = "early_stopping"
+            elif state["epoch"] >= cfg.epochs:
+                stop = "epochs"
+            state["finished"], state["stop_reason"] = bool(stop), stop
+            if improved:
+                checkpoint(out / BEST)
+            checkpoint(last_path)
+            last_save = time.perf_counter()
+            if stop:
+                break
+    except KeyboardInterrupt:
+        checkpoint(last_path)
+        log(f"interrupted: state saved to {last_path}; continue with --resume")
+        raise
+    result = _result(out, state)
+    with open(out / "result.json", "w") as f:
+        json.dump({"epochs": result.epochs, "steps": result.steps, "best_val": result.best_val,
+                   "best_epoch": result.best_epoch, "stop_reason": result.stop_reason}, f, indent=2)
+    log(f"done ({result.stop_reason}): best val loss {result.best_val:.4f} at epoch {result.best_epoch + 1}; "
+        f"checkpoints in {out}")
+    return result
+
+
+def _result(out: Path, state: dict[str, Any]) -> TrainResult:
+    return TrainResult(out, state["epoch"], state["step"], float(state["best_val"]), int(state["best_epoch"]),
+                       state["stop_reason"], list(state["history"]))
+
+
+def _write_run_info(out: Path, cfg: TrainConfig, name: str, model_cfg: Any, model: torch.nn.Module) -> None:
+    info = {"train": as_dict(cfg), "model": {"name": name, "config": as_dict(model_cfg)},
+            "parameters": sum(p.numel() for p in model.parameters())}
+    tmp = out / ".run.json.tmp"
+    tmp.write_text(json.dumps(info, indent=2))
+    os.replace(tmp, out / "run.json")

@@ -1,0 +1,93 @@
+"""The env as gymnasium and SB3 see it: checkers, spaces, bad input, config errors."""
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env as gym_check_env
+
+import vtg_gym
+from vtg_gym.envs.config import DriveConfig
+
+
+@pytest.mark.parametrize("env_id", sorted(vtg_gym.ENV_PRESETS))
+def test_checkers_pass_for_every_registered_id(env_id):
+    from stable_baselines3.common.env_checker import check_env as sb3_check_env
+
+    env = gym.make(env_id)
+    try:
+        gym_check_env(env.unwrapped, skip_render_check=True)
+        sb3_check_env(env.unwrapped, warn=False)
+    finally:
+        env.close()
+
+
+@pytest.fixture(scope="module")
+def env():
+    e = gym.make("vtg_gym/Drive-v0", render_mode="rgb_array")
+    e.reset(seed=3)
+    yield e
+    e.close()
+
+
+def test_observation_layout(env):
+    obs, info = env.reset(seed=4)
+    assert obs["image"].shape == (88, 200, 3) and obs["image"].dtype == np.uint8
+    assert obs["command"] in (0, 1, 2)
+    assert obs["speed"].shape == (1,) and obs["odometry"].shape == (3,)
+    assert env.observation_space.contains(obs)
+    for key in ("position", "yaw", "speed", "route_completion", "distance_to_goal_m", "lane_offset_m",
+                "heading_error_rad", "collision", "command", "town", "vehicle", "weather"):
+        assert key in info
+    assert info["collision"] == "none" and info["town"] == "Town01" and info["vehicle"] == "car"
+    frame = env.render()
+    assert frame.shape == (240, 320, 3) and frame.dtype == np.uint8 and frame.std() > 10
+
+
+@pytest.mark.parametrize("bad, fragment", [
+    ([np.nan, 0.5, 0.0], "NaN"),
+    ([0.0, np.inf, 0.0], "NaN or inf"),
+    ([0.0, 0.5], "shape"),
+    ([[0.0, 0.5, 0.0]], "shape"),
+    ("fast", "numeric"),
+])
+def test_bad_actions_raise_value_error(env, bad, fragment):
+    env.reset(seed=5)
+    with pytest.raises(ValueError, match=fragment):
+        env.step(bad)
+
+
+def test_out_of_range_action_is_clipped_and_reported(env):
+    env.reset(seed=6)
+    with pytest.warns(UserWarning, match="clipped"):
+        _, _, _, _, info = env.step(np.array([3.0, 2.0, -1.0]))
+    assert info["action_clipped"] is True
+    np.testing.assert_allclose(info["action_applied"], [1.0, 1.0, 0.0])
+    _, _, _, _, info = env.step(np.array([0.2, 0.5, 0.0]))
+    assert info["action_clipped"] is False
+
+
+@pytest.mark.parametrize("kwargs, fragment", [
+    (dict(town="Town99"), "Town01"),
+    (dict(vehicle="bus"), "motorcycle"),
+    (dict(weather="snowy"), "clear_day"),
+    (dict(traffic="rush_hour"), "empty"),
+    (dict(colour="red"), "valid keys"),
+    (dict(camera=dict(height=88, widht=200)), "width"),
+    (dict(route_length_m=(500, 100)), "route_length_m"),
+])
+def test_bad_config_names_valid_choices(kwargs, fragment):
+    with pytest.raises(ValueError, match=fragment):
+        DriveConfig.from_kwargs(**kwargs)
+    with pytest.raises(ValueError, match=fragment):
+        gym.make("vtg_gym/Drive-v0", **kwargs)
+
+
+def test_weather_list_and_all():
+    assert DriveConfig(weather="all").weathers == ("clear_day", "clear_sunset", "foggy_day", "rainy_day", "rainy_sunset")
+    assert DriveConfig.from_kwargs(weather=["foggy_day", "rainy_day"]).weathers == ("foggy_day", "rainy_day")
+
+
+def test_time_limit_follows_route_length(env):
+    _, info = env.reset(seed=7)
+    cfg = env.unwrapped.config
+    assert info["time_limit_s"] == pytest.approx(info["route_length_m"] / (cfg.time_limit_speed_kmh / 3.6) + cfg.time_limit_extra_s)

@@ -1,0 +1,137 @@
+"""The typed, documented configuration of ``vtg_gym/Drive-v0``. Every field has a unit; unknown keys
+and unknown names are errors that list the valid choices."""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field
+from typing import Any
+
+from vtg_gym.sensors.camera import CameraConfig
+from vtg_gym.strict import check_keys, choice
+from vtg_gym.town.spec import available_towns
+from vtg_gym.traffic.base import TRAFFIC_KINDS
+from vtg_gym.vehicles.spec import VEHICLES
+from vtg_gym.weather.presets import WEATHERS
+
+
+@dataclass(frozen=True)
+class RewardConfig:
+    """Dense reward per control step (see ``vtg_gym.envs.reward``).
+
+    progress_per_m: reward per metre driven along the route (negative when going backwards).
+    lane_offset_per_m: penalty per metre of distance from the lane centre, per step.
+    heading_per_rad: penalty per radian of heading error, per step.
+    overspeed_per_m_s: penalty per m/s above ``DriveConfig.target_speed_kmh``, per step.
+    collision: one-off penalty when the episode ends in a collision.
+    off_route: one-off penalty when the episode ends off the route.
+    goal: one-off bonus for reaching the goal.
+    """
+
+    progress_per_m: float = 1.0
+    lane_offset_per_m: float = 0.1
+    heading_per_rad: float = 0.2
+    overspeed_per_m_s: float = 0.1
+    collision: float = 50.0
+    off_route: float = 50.0
+    goal: float = 50.0
+
+
+@dataclass(frozen=True)
+class DriveConfig:
+    """Options of the driving env.
+
+    town: which town to drive in (``Town01`` trains, ``Town02`` is the new town).
+    vehicle: ``car`` (training) or ``motorcycle`` (the new vehicle).
+    traffic: ``empty`` or ``dynamic`` (other vehicles and pedestrians).
+    traffic_density: dynamic traffic amount, 0..1 (1 = the busiest preset).
+    weather: a weather name, or a tuple of names to sample one from per episode (``"all"`` = all five).
+    camera: front camera resolution, field of view and clipping.
+    control_hz: agent decisions per second [Hz]; the physics runs ``physics_hz / control_hz`` substeps.
+    physics_hz: physics rate [Hz].
+    target_speed_kmh: the speed the reward and the expert aim for [km/h] (the paper: 40).
+    route_length_m: (min, max) length of the random start-to-goal route [m].
+    command_distance_m: how far before a junction the turn command is given [m].
+    goal_tolerance_m: the goal is reached within this distance [m].
+    time_limit_speed_kmh, time_limit_extra_s: the episode is truncated after
+        route_length / time_limit_speed + time_limit_extra [km/h, s].
+    off_route_m: the episode ends (``off_route``) beyond this distance from the route [m]; 0 disables.
+    scenery_seed: seed of the town's buildings and props (the town stays the same across episodes).
+    reward: reward weights.
+    """
+
+    town: str = "Town01"
+    vehicle: str = "car"
+    traffic: str = "empty"
+    traffic_density: float = 0.5
+    weather: str | tuple[str, ...] = "clear_day"
+    camera: CameraConfig = field(default_factory=CameraConfig)
+    control_hz: float = 15.0
+    physics_hz: int = 240
+    target_speed_kmh: float = 40.0
+    route_length_m: tuple[float, float] = (200.0, 500.0)
+    command_distance_m: float = 20.0
+    goal_tolerance_m: float = 2.0
+    time_limit_speed_kmh: float = 15.0
+    time_limit_extra_s: float = 20.0
+    off_route_m: float = 15.0
+    scenery_seed: int = 0
+    reward: RewardConfig = field(default_factory=RewardConfig)
+
+    def __post_init__(self) -> None:
+        choice(self.town, available_towns(), "town")
+        choice(self.vehicle, VEHICLES, "vehicle")
+        choice(self.traffic, TRAFFIC_KINDS, "traffic")
+        if not 0.0 <= self.traffic_density <= 1.0:
+            raise ValueError(f"traffic_density must be within 0..1, got {self.traffic_density}")
+        for w in self.weathers:
+            choice(w, WEATHERS, "weather")
+        ratio = self.physics_hz / self.control_hz
+        if self.control_hz <= 0 or abs(ratio - round(ratio)) > 1e-9 or ratio < 1:
+            raise ValueError(f"physics_hz ({self.physics_hz}) must be a positive multiple of control_hz ({self.control_hz})")
+        lo, hi = self.route_length_m
+        if not 0 < lo <= hi:
+            raise ValueError(f"route_length_m must satisfy 0 < min <= max, got {self.route_length_m}")
+        for name in ("target_speed_kmh", "goal_tolerance_m", "time_limit_speed_kmh"):
+            if getattr(self, name) <= 0:
+                raise ValueError(f"{name} must be positive, got {getattr(self, name)}")
+
+    @property
+    def weathers(self) -> tuple[str, ...]:
+        """The weathers an episode samples from."""
+        w = self.weather
+        if w == "all":
+            return tuple(WEATHERS)
+        return (w,) if isinstance(w, str) else tuple(w)
+
+    @property
+    def dt(self) -> float:
+        return 1.0 / self.control_hz
+
+    @property
+    def target_speed_m_s(self) -> float:
+        return self.target_speed_kmh / 3.6
+
+    def time_limit_s(self, route_length_m: float) -> float:
+        return route_length_m / (self.time_limit_speed_kmh / 3.6) + self.time_limit_extra_s
+
+    @classmethod
+    def from_kwargs(cls, **kwargs: Any) -> "DriveConfig":
+        """Build from flat keyword arguments (as ``gymnasium.make`` passes them); nested sections
+        (``camera``, ``reward``) may be dicts or dataclasses."""
+        check_keys(cls, kwargs, "vtg_gym/Drive-v0 config")
+        if isinstance(kwargs.get("camera"), dict):
+            check_keys(CameraConfig, kwargs["camera"], "camera config")
+            kwargs["camera"] = CameraConfig(**kwargs["camera"])
+        if isinstance(kwargs.get("reward"), dict):
+            check_keys(RewardConfig, kwargs["reward"], "reward config")
+            kwargs["reward"] = RewardConfig(**kwargs["reward"])
+        for key in ("route_length_m",):
+            if key in kwargs:
+                kwargs[key] = tuple(kwargs[key])
+        if isinstance(kwargs.get("weather"), list):
+            kwargs["weather"] = tuple(kwargs["weather"])
+        return cls(**kwargs)
+
+    def replace(self, **changes: Any) -> "DriveConfig":
+        return dataclasses.replace(self, **changes)

@@ -1,0 +1,276 @@
+"""``vtg_gym/Drive-v0``: goal-directed urban driving from a front camera, on PyBullet.
+
+## Env card
+
+**Task.** Drive a physical vehicle along a planned route from a random start to a random goal in a
+town, following the high-level command (turn left, turn right, keep straight), without hitting
+anything, in time.
+
+**Observation** (``gymnasium.spaces.Dict``):
+
+| key | space | meaning |
+|---|---|---|
+| ``image`` | Box(0, 255, (H, W, 3), uint8) | front camera RGB, default 88 x 200 |
+| ``speed`` | Box(-20, 80, (1,), float32) | forward speed [m/s] |
+| ``command`` | Discrete(3) | 0 turn left, 1 turn right, 2 keep straight |
+| ``odometry`` | Box((-5000, -5000, -pi), (5000, 5000, pi), (3,), float32) | x, y [m] and yaw [rad] relative to the episode's start pose (x forward, y left at the start) |
+
+The history of past frames and motions (12 frames for VTGNet) is the agent's business: see
+``vtg_gym.wrappers.History``.
+
+**Action**: Box([-1, 0, 0], [1, 1, 1], float32): steer (-1 full right .. +1 full left, scaled by the
+vehicle's maximum steering angle), throttle and brake (CARLA's convention). A NaN, inf or wrongly
+shaped action raises ValueError. An out-of-range action is clipped to the box; ``info["action_clipped"]``
+says so and a warning is issued once per env.
+
+**Reward**: dense, route-progress based (``vtg_gym.envs.reward``): metres driven along the route, minus
+lane-offset, heading-error and overspeed penalties per step; -50 for a collision or leaving the route,
++50 for reaching the goal.
+
+**Termination**: a collision of the ego vehicle with anything but the ground (``info["collision"]`` is
+``static``, ``vehicle`` or ``pedestrian``); the goal reached within ``goal_tolerance_m``; more than
+``off_route_m`` from the route. **Truncation**: at ``route_length / time_limit_speed_kmh +
+time_limit_extra_s`` (default 15 km/h and 20 s), like CARLA's benchmarks.
+
+**Info**: ``position`` (x, y, z world, m), ``yaw`` (rad), ``speed`` (m/s), ``route_progress_m``,
+``route_completion`` (0..1), ``route_length_m``, ``distance_to_goal_m``, ``lane_offset_m`` (left
+positive), ``heading_error_rad``, ``collision`` (none/static/vehicle/pedestrian), ``command`` (int) and
+``command_name``, ``town``, ``vehicle``, ``weather``, ``traffic``, ``time_s``, ``time_limit_s``,
+``action_applied``, ``action_clipped``, and on the last step ``outcome`` (success, collision, timeout,
+off_route).
+
+**Seeding**: ``reset(seed=s)`` fixes the route, the weather (when sampled), the traffic and every random
+detail; the same seed and the same actions give bit-identical observations.
+
+**Options**: every field of ``vtg_gym.envs.config.DriveConfig`` is a keyword of ``gymnasium.make``.
+"""
+
+from __future__ import annotations
+
+import warnings
+from dataclasses import dataclass
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from vtg_gym.envs.config import DriveConfig
+from vtg_gym.envs.reward import step_reward
+from vtg_gym.geometry import wrap_angle
+from vtg_gym.render.ground import GroundCaster, ground_map
+from vtg_gym.routing.command import Command
+from vtg_gym.routing.planner import RoutePlanner
+from vtg_gym.routing.route import Route
+from vtg_gym.sensors.camera import Camera, CameraConfig, CameraPose
+from vtg_gym.town import load_town
+from vtg_gym.traffic.base import Obstacle
+from vtg_gym.vehicles.spec import VehicleSpec, get_vehicle_spec
+from vtg_gym.vehicles.vehicle import VehicleState
+from vtg_gym.weather.effects import WeatherRenderer
+from vtg_gym.weather.presets import get_weather
+from vtg_gym.world.collision import CollisionClass
+from vtg_gym.world.world import World
+
+@dataclass(frozen=True)
+class PrivilegedState:
+    """What a privileged autopilot may know: the planned route, the ego's state and route progress,
+    its vehicle spec, the other road users and the env config."""
+
+    route: Route
+    ego: VehicleState
+    route_progress_m: float
+    vehicle: VehicleSpec
+    obstacles: list[Obstacle]
+    config: DriveConfig
+
+
+ACTION_LOW = np.array([-1.0, 0.0, 0.0], dtype=np.float32)
+ACTION_HIGH = np.array([1.0, 1.0, 1.0], dtype=np.float32)
+CHASE_CAMERA = CameraConfig(height=240, width=320, fov_deg=75.0, near_m=0.2, far_m=150.0)
+
+
+class DriveEnv(gym.Env):
+    __doc__ = __doc__
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 15}
+
+    def __init__(self, render_mode: str | None = None, config: DriveConfig | None = None, **kwargs: Any):
+        if config is not None and kwargs:
+            raise ValueError(f"pass either config= or keyword options, not both (got {sorted(kwargs)})")
+        if render_mode not in (None, "rgb_array"):
+            raise ValueError(f"unknown render_mode {render_mode!r}; valid choices are [None, 'rgb_array']")
+        self.config = config if config is not None else DriveConfig.from_kwargs(**kwargs)
+        self.render_mode = render_mode
+        cfg = self.config
+        self.metadata = dict(self.metadata, render_fps=cfg.control_hz)
+        self.town = load_town(cfg.town, cfg.scenery_seed)
+        self.vehicle_spec = get_vehicle_spec(cfg.vehicle)
+        self.world = World(self.town, self.vehicle_spec, cfg.camera, cfg.physics_hz, cfg.traffic, cfg.traffic_density)
+        self.planner = RoutePlanner(self.town.graph, cfg.command_distance_m)
+        h, w = cfg.camera.height, cfg.camera.width
+        self.observation_space = spaces.Dict({
+            "image": spaces.Box(0, 255, (h, w, 3), np.uint8),
+            "speed": spaces.Box(-20.0, 80.0, (1,), np.float32),
+            "command": spaces.Discrete(3),
+            "odometry": spaces.Box(np.array([-5000, -5000, -np.pi], np.float32),
+                                   np.array([5000, 5000, np.pi], np.float32), (3,), np.float32),
+        })
+        self.action_space = spaces.Box(ACTION_LOW, ACTION_HIGH, (3,), np.float32)
+        self._chase: Camera | None = None
+        self._warned_clip = False
+        self.route: Route | None = None
+        self._last_image: np.ndarray | None = None
+
+    # -- episode ---------------------------------------------------------------------------------
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
+        super().reset(seed=seed)
+        if options:
+            raise ValueError(f"reset options are not supported (got {sorted(options)}); configure the env instead")
+        cfg = self.config
+        rng = self.np_random
+        self.route = self.planner.random_route(rng, *cfg.route_length_m)
+        self.weather_name = cfg.weathers[int(rng.integers(len(cfg.weathers)))]
+        self.weather = WeatherRenderer(get_weather(self.weather_name), cfg.camera.height, cfg.camera.width,
+                                       cfg.camera.far_m, seed=int(rng.integers(2**31)))
+        start_xy, start_yaw = self.route.xy[0], float(self.route.yaw[0])
+        first_2s = self.route.xy[: self.route.index_at(2.0 * cfg.target_speed_m_s + 5.0) + 1]
+        self.world.reset(rng, start_xy, start_yaw, first_2s)
+        self._start = (start_xy.copy(), start_yaw)
+        self._s = 0.0
+        self._t = 0.0
+        self._steps = 0
+        self.time_limit_s = cfg.time_limit_s(self.route.length)
+        state = self.world.ego_state()
+        proj = self.route.project(state.position[:2], state.yaw, s_hint=0.0)
+        self._s = proj.s
+        obs = self._observe(state, proj.index)
+        info = self._info(state, proj, CollisionClass.NONE, np.zeros(3, np.float32), False, None)
+        return obs, info
+
+    def step(self, action):
+        if self.route is None:
+            raise RuntimeError("call reset() before step()")
+        act, clipped = self._check_action(action)
+        cfg = self.config
+        contact = self.world.step(float(act[0]), float(act[1]), float(act[2]), cfg.dt)
+        self._t += cfg.dt
+        self._steps += 1
+        state = self.world.ego_state()
+        proj = self.route.project(state.position[:2], state.yaw, s_hint=self._s)
+        progress = proj.s - self._s
+        self._s = proj.s
+        to_goal = float(np.linalg.norm(state.position[:2] - self.route.goal))
+        outcome = None
+        if contact.kind != CollisionClass.NONE:
+            outcome = "collision"
+        elif to_goal <= cfg.goal_tolerance_m:
+            outcome = "success"
+        elif cfg.off_route_m > 0 and abs(proj.lateral) > cfg.off_route_m:
+            outcome = "off_route"
+        terminated = outcome is not None
+        truncated = not terminated and self._t >= self.time_limit_s - 1e-9
+        if truncated:
+            outcome = "timeout"
+        reward = step_reward(cfg.reward, progress, proj.lateral, proj.heading_error, state.speed,
+                             cfg.target_speed_m_s, outcome)
+        obs = self._observe(state, proj.index)
+        info = self._info(state, proj, contact.kind, act, clipped, outcome)
+        return obs, reward, terminated, truncated, info
+
+    def _check_action(self, action) -> tuple[np.ndarray, bool]:
+        try:
+            a = np.asarray(action, dtype=np.float64)
+        except (TypeError, ValueError) as e:
+            raise ValueError(f"action must be a numeric array of shape (3,) [steer, throttle, brake], got {action!r}") from e
+        if a.shape != (3,):
+            raise ValueError(f"action must have shape (3,) [steer, throttle, brake], got shape {a.shape}")
+        if not np.all(np.isfinite(a)):
+            raise ValueError(f"action contains NaN or inf: {a.tolist()} [steer, throttle, brake]")
+        clipped = np.clip(a, ACTION_LOW, ACTION_HIGH)
+        was_clipped = bool(np.any(clipped != a))
+        if was_clipped and not self._warned_clip:
+            warnings.warn(f"action {a.tolist()} is outside [-1..1, 0..1, 0..1] and was clipped to {clipped.tolist()} "
+                          "(reported in info['action_clipped']; warned once per env)", stacklevel=3)
+            self._warned_clip = True
+        return clipped.astype(np.float32), was_clipped
+
+    # -- observation and info --------------------------------------------------------------------
+    def _observe(self, state, route_index: int) -> dict[str, Any]:
+        image = self.world.render(self.weather)
+        self._last_image = image
+        (x0, y0), yaw0 = self._start
+        c, s = np.cos(yaw0), np.sin(yaw0)
+        dx, dy = state.position[0] - x0, state.position[1] - y0
+        odo = np.array([c * dx + s * dy, -s * dx + c * dy, wrap_angle(state.yaw - yaw0)], dtype=np.float32)
+        return {
+            "image": image,
+            "speed": np.array([np.clip(state.speed, -20.0, 80.0)], dtype=np.float32),
+            "command": int(self.route.command[route_index]),
+            "odometry": np.clip(odo, self.observation_space["odometry"].low, self.observation_space["odometry"].high),
+        }
+
+    def _info(self, state, proj, collision: CollisionClass, action: np.ndarray, clipped: bool,
+              outcome: str | None) -> dict[str, Any]:
+        cmd = Command(int(self.route.command[proj.index]))
+        info = {
+            "position": state.position.copy(),
+            "yaw": state.yaw,
+            "speed": state.speed,
+            "route_progress_m": proj.s,
+            "route_completion": proj.s / self.route.length,
+            "route_length_m": self.route.length,
+            "distance_to_goal_m": float(np.linalg.norm(state.position[:2] - self.route.goal)),
+            "lane_offset_m": proj.lateral,
+            "heading_error_rad": proj.heading_error,
+            "collision": collision.label,
+            "command": int(cmd),
+            "command_name": cmd.name.lower(),
+            "town": self.config.town,
+            "vehicle": self.config.vehicle,
+            "weather": self.weather_name,
+            "traffic": self.config.traffic,
+            "time_s": self._t,
+            "time_limit_s": self.time_limit_s,
+            "action_applied": action.copy(),
+            "action_clipped": clipped,
+        }
+        if outcome is not None:
+            info["outcome"] = outcome
+        return info
+
+    # -- privileged access (for the expert and for analysis; agents must not use it) -------------
+    def privileged(self) -> "PrivilegedState":
+        """Route, ego state, progress and the other road users, as the expert autopilot sees them."""
+        if self.route is None:
+            raise RuntimeError("call reset() before privileged()")
+        return PrivilegedState(self.route, self.world.ego_state(), self._s, self.vehicle_spec,
+                               self.world.traffic.obstacles(), self.config)
+
+    # -- rendering -------------------------------------------------------------------------------
+    def render(self):
+        if self.render_mode != "rgb_array":
+            return None
+        if self.route is None:
+            raise RuntimeError("call reset() before render()")
+        if self._chase is None:
+            self._chase = Camera(self.world.client, CHASE_CAMERA)
+            self._chase_ground = GroundCaster(ground_map(self.town), CHASE_CAMERA.height, CHASE_CAMERA.width,
+                                              CHASE_CAMERA.fov_deg, CHASE_CAMERA.far_m)
+            self._chase_weather = None
+        state = self.world.ego_state()
+        fwd = np.array([np.cos(state.yaw), np.sin(state.yaw), 0.0])
+        eye = state.position + np.array([0, 0, 4.5]) - fwd * 9.0
+        look = state.position + fwd * 6.0 - eye
+        look /= np.linalg.norm(look)
+        up = np.cross(np.cross(look, [0, 0, 1.0]), look)
+        pose = CameraPose(eye, look, up / np.linalg.norm(up))
+        frame = self.world.render_frame(self._chase, self._chase_ground, pose, self.weather.preset.lighting)
+        if self._chase_weather is None or self._chase_weather.preset is not self.weather.preset:
+            self._chase_weather = WeatherRenderer(self.weather.preset, CHASE_CAMERA.height, CHASE_CAMERA.width,
+                                                  CHASE_CAMERA.far_m, seed=0)
+        return self._chase_weather.apply(frame)
+
+    def close(self):
+        if getattr(self, "world", None) is not None:
+            self.world.close()
+            self.world = None

@@ -1,0 +1,73 @@
+"""Global route planner: A* over the lane graph, from a start lane point to a goal lane point."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import networkx as nx
+import numpy as np
+
+from vtg_gym.routing.route import Route
+from vtg_gym.town.road_graph import RoadGraph
+
+
+@dataclass(frozen=True)
+class LanePoint:
+    """A point on a lane: the lane's id and the index of its centre-line point."""
+
+    lane: int
+    index: int
+
+
+class RoutePlanner:
+    def __init__(self, graph: RoadGraph, command_distance_m: float = 20.0):
+        self.graph = graph
+        self.command_distance_m = command_distance_m
+
+    def lane_path(self, start: LanePoint, goal: LanePoint) -> list[int]:
+        """The shortest lane sequence from ``start`` to ``goal`` (A*, Euclidean heuristic)."""
+        if start.lane == goal.lane and goal.index > start.index:
+            return [start.lane]
+        target = self.graph.lanes[goal.lane].points[0]
+
+        def heuristic(a: int, _b: int) -> float:
+            return float(np.linalg.norm(self.graph.lanes[a].points[-1] - target))
+
+        best: list[int] | None = None
+        best_cost = np.inf
+        for nxt in self.graph.successors(start.lane):
+            try:
+                path = nx.astar_path(self.graph.graph, nxt, goal.lane, heuristic=heuristic, weight="weight")
+            except nx.NetworkXNoPath:
+                continue
+            cost = sum(self.graph.lanes[i].length for i in path)
+            if cost < best_cost:
+                best, best_cost = [start.lane] + path, cost
+        if best is None:
+            raise ValueError(f"no route from lane {start.lane} to lane {goal.lane}")
+        return best
+
+    def plan(self, start: LanePoint, goal: LanePoint) -> Route:
+        return Route(self.graph, self.lane_path(start, goal), start.index, goal.index, self.command_distance_m)
+
+    def random_lane_point(self, rng: np.random.Generator, margin_m: float = 5.0) -> LanePoint:
+        """A uniformly random point on a road lane (not in a junction), ``margin_m`` from its ends."""
+        lanes = self.graph.road_lanes
+        lengths = np.array([lane.length for lane in lanes])
+        lane = lanes[int(rng.choice(len(lanes), p=lengths / lengths.sum()))]
+        n = len(lane.points)
+        k = int(round(margin_m / max(lane.length / (n - 1), 1e-6)))
+        return LanePoint(lane.id, int(rng.integers(k, max(n - k, k + 1))))
+
+    def random_route(self, rng: np.random.Generator, min_length_m: float, max_length_m: float,
+                     max_tries: int = 500) -> Route:
+        """A route between random start and goal points whose length is in [min, max] metres."""
+        if not 0 < min_length_m <= max_length_m:
+            raise ValueError(f"route length range must satisfy 0 < min <= max, got [{min_length_m}, {max_length_m}]")
+        for _ in range(max_tries):
+            start, goal = self.random_lane_point(rng), self.random_lane_point(rng)
+            route = self.plan(start, goal)
+            if min_length_m <= route.length <= max_length_m:
+                return route
+        raise ValueError(f"no route of length [{min_length_m}, {max_length_m}] m found in {max_tries} tries; "
+                         "the town may be too small for this range")

@@ -1,0 +1,45 @@
+"""Build frozen dataclasses from plain dicts, rejecting unknown keys with the list of valid ones."""
+
+from __future__ import annotations
+
+import dataclasses
+import typing
+from typing import Any, TypeVar
+
+T = TypeVar("T")
+
+
+def field_names(cls: type) -> list[str]:
+    return [f.name for f in dataclasses.fields(cls)]
+
+
+def check_keys(cls: type, data: dict[str, Any], where: str) -> None:
+    """Raise ValueError if ``data`` has a key that is not a field of dataclass ``cls``."""
+    valid = field_names(cls)
+    unknown = sorted(set(data) - set(valid))
+    if unknown:
+        raise ValueError(f"{where}: unknown key(s) {unknown}; valid keys are {valid}")
+
+
+def from_dict(cls: type[T], data: dict[str, Any], where: str | None = None) -> T:
+    """Instantiate dataclass ``cls`` from ``data``; nested dataclass fields are built recursively."""
+    where = where or cls.__name__
+    if not isinstance(data, dict):
+        raise ValueError(f"{where}: expected a mapping, got {type(data).__name__}")
+    check_keys(cls, data, where)
+    hints = typing.get_type_hints(cls)
+    kwargs = {}
+    for name, value in data.items():
+        hint = hints.get(name)
+        if dataclasses.is_dataclass(hint) and isinstance(value, dict):
+            value = from_dict(hint, value, f"{where}.{name}")
+        kwargs[name] = value
+    return cls(**kwargs)
+
+
+def choice(value: str, choices: typing.Iterable[str], what: str) -> str:
+    """Return ``value`` if it is one of ``choices``; otherwise raise ValueError listing them."""
+    choices = list(choices)
+    if value not in choices:
+        raise ValueError(f"unknown {what} {value!r}; valid choices are {choices}")
+    return value

@@ -1,0 +1,79 @@
+"""The interface between the world and the other road users, and the empty traffic."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Protocol
+
+import numpy as np
+
+from vtg_gym.world.collision import CollisionClass
+
+
+@dataclass(frozen=True)
+class Obstacle:
+    """Another road user as the (privileged) expert sees it: pose and footprint in the world frame."""
+
+    kind: CollisionClass  # VEHICLE or PEDESTRIAN
+    position: tuple[float, float]  # centre [m]
+    yaw: float  # heading [rad]
+    velocity: tuple[float, float]  # [m/s]
+    length: float  # along yaw [m]
+    width: float  # [m]
+
+
+class TrafficContext(Protocol):
+    """What traffic may know of the world: the client, the town and the ego vehicle's state."""
+
+    client: int
+
+
+class Traffic(Protocol):
+    """Other road users. ``body_classes`` maps each PyBullet body it owns to its collision class."""
+
+    body_classes: dict[int, CollisionClass]
+
+    def reset(self, rng: np.random.Generator, ego_xy: np.ndarray, ego_yaw: float, ego_path: np.ndarray) -> None:
+        """Respawn everyone for a new episode; nothing inside the ego or on ``ego_path`` (its first 2 s)."""
+
+    def tick(self, dt: float, ego_xy: np.ndarray, ego_yaw: float, ego_speed: float) -> None:
+        """Advance everyone by ``dt`` seconds (called once per control step, before physics)."""
+
+    def obstacles(self) -> list[Obstacle]:
+        """Everyone's current pose, velocity and footprint."""
+
+    def close(self) -> None:
+        """Remove everything from the client."""
+
+
+class EmptyTraffic:
+    """No other road users."""
+
+    def __init__(self, client: int, town, density: float = 0.0):
+        self.body_classes: dict[int, CollisionClass] = {}
+
+    def reset(self, rng, ego_xy, ego_yaw, ego_path) -> None:
+        pass
+
+    def tick(self, dt, ego_xy, ego_yaw, ego_speed) -> None:
+        pass
+
+    def obstacles(self) -> list[Obstacle]:
+        return []
+
+    def close(self) -> None:
+        pass
+
+
+#: Traffic kinds by name. ``dynamic`` registers itself from ``vtg_gym.traffic.dynamic``.
+TRAFFIC_KINDS: dict[str, type] = {"empty": EmptyTraffic}
+
+
+def register_traffic(name: str, cls: type) -> None:
+    TRAFFIC_KINDS[name] = cls
+
+
+def make_traffic(name: str, client: int, town, density: float):
+    if name not in TRAFFIC_KINDS:
+        raise ValueError(f"unknown traffic {name!r}; valid choices are {sorted(TRAFFIC_KINDS)}")
+    return TRAFFIC_KINDS[name](client, town, density)

@@ -1,0 +1,112 @@
+"""The town's static 3D look as triangle meshes: kerb faces and props. The flat ground (lots, roads,
+sidewalks, markings) is ray-cast from a raster instead (``vtg_gym.render.ground``); its marking
+polygons are defined here too, so the two stay one design."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from shapely.geometry import Polygon
+from shapely.geometry.polygon import orient
+
+from vtg_gym.geometry import right_of
+from vtg_gym.render.mesh import Palette, TiledMeshBuilder
+from vtg_gym.town import Prop, Town
+
+TILE_M = 40.0
+DASH_M, DASH_PERIOD_M, LINE_W_M = 3.0, 7.5, 0.15
+
+
+def build_town_meshes(town: Town, palette: Palette) -> TiledMeshBuilder:
+    layout, spec, style = town.layout, town.spec, town.spec.style
+    mb = TiledMeshBuilder(layout.bounds, TILE_M, palette)
+    kerb = spec.kerb_height_m
+    for ring in _rings(layout.road_area):
+        mb.add_wall_along(ring, 0.0, kerb, style.kerb_color)  # kerb faces, facing the road
+    for ring in _rings(layout.road_area.buffer(spec.sidewalk_width_m, quad_segs=4)):
+        mb.add_wall_along(ring[::-1], 0.0, kerb, style.kerb_color)  # back edge of the sidewalk, facing the lots
+    for prop in town.props:
+        PROP_DRAWERS[prop.kind](mb, prop)
+    return mb
+
+
+def _rings(geom) -> list[np.ndarray]:
+    """Boundary rings with the polygon's interior on their left."""
+    polys = getattr(geom, "geoms", [geom])
+    out = []
+    for poly in polys:
+        poly = orient(poly, 1.0)
+        out.append(np.asarray(poly.exterior.coords))
+        out.extend(np.asarray(r.coords) for r in poly.interiors)
+    return out
+
+
+def _strip(a: np.ndarray, b: np.ndarray, width: float) -> Polygon:
+    d = (b - a) / np.linalg.norm(b - a)
+    n = right_of(d) * width / 2
+    return Polygon([a - n, b - n, b + n, a + n])
+
+
+def marking_polygons(town: Town) -> list[tuple[Polygon, tuple[float, float, float]]]:
+    """Road markings: a dashed centre line, solid edge lines, and stop lines at junctions with a choice."""
+    spec, style, layout = town.spec, town.spec.style, town.layout
+    h = spec.junction_half_size_m
+    half = spec.road_width_m / 2
+    out = []
+    for road in layout.roads:
+        d, n = road.direction, right_of(road.direction)
+        length = road.length - 2 * h
+        if length <= 0:
+            continue
+        a = road.start + d * h
+        for s in np.arange(DASH_PERIOD_M / 2, length - DASH_M, DASH_PERIOD_M):
+            out.append((_strip(a + d * s, a + d * (s + DASH_M), LINE_W_M), style.marking_color))
+        for side in (1, -1):
+            off = n * side * (half - 0.35)
+            out.append((_strip(a + off, a + d * length + off, LINE_W_M * 0.8), style.edge_line_color))
+        for node, end, sign in ((road.v, a + d * length, 1.0), (road.u, a, -1.0)):
+            if layout.junction_degree[node] >= 3:
+                lane_side = n * sign  # the lane arriving at `node` lies on this side of the centre line
+                out.append((_strip(end + lane_side * 0.15, end + lane_side * (half - 0.35), 0.4), style.marking_color))
+    return out
+
+
+def _draw_lamp(mb: TiledMeshBuilder, p: Prop) -> None:
+    lx, ly, h = p.size
+    mb.add_box(p.position, 0.0, (lx, ly, h), p.yaw, p.color)
+    f = np.asarray(p.facing)
+    arm_c = np.asarray(p.position) + f * 0.8
+    mb.add_box(arm_c, h - 0.15, (0.12, 1.6, 0.12), math.atan2(f[1], f[0]) + math.pi / 2, p.color)
+    mb.add_box(np.asarray(p.position) + f * 1.5, h - 0.3, (0.6, 0.35, 0.15), p.yaw, (0.95, 0.92, 0.75))
+
+
+def _draw_tree(mb: TiledMeshBuilder, p: Prop) -> None:
+    lx, ly, h = p.size
+    trunk = h * 0.45
+    mb.add_box(p.position, 0.0, (lx, ly, trunk), p.yaw, p.color)
+    mb.add_box(p.position, trunk - 0.3, (2.6, 2.6, h - trunk + 0.3), p.yaw, p.accent)
+    mb.add_box(p.position, trunk + 0.3, (2.0, 2.0, h - trunk - 0.3), p.yaw + math.pi / 4, p.accent)
+
+
+def _draw_simple(mb: TiledMeshBuilder, p: Prop) -> None:
+    mb.add_box(p.position, 0.0, p.size, p.yaw, p.color)
+
+
+def _draw_building(mb: TiledMeshBuilder, p: Prop) -> None:
+    w, dpt, h = p.size
+    mb.add_box(p.position, 0.0, (w, dpt, h), p.yaw, p.color, top_color=p.accent)
+    # Window bands on the facade facing the road, one per 3 m storey.
+    f = np.asarray(p.facing)
+    along = np.array([math.cos(p.yaw), math.sin(p.yaw)])
+    face = np.asarray(p.position) + f * (dpt / 2 + 0.05)
+    a, b = face - along * (w / 2 - 1.0), face + along * (w / 2 - 1.0)
+    if np.dot(np.cross(np.append(b - a, 0), [0, 0, 1])[:2], f) < 0:
+        a, b = b, a  # make the band face the road
+    dark = tuple(0.35 * c for c in p.color)
+    for z in np.arange(1.0, h - 1.5, 3.0):
+        mb.add_quad([a[0], a[1], z], [b[0], b[1], z], [b[0], b[1], z + 1.3], [a[0], a[1], z + 1.3], dark)
+
+
+PROP_DRAWERS = {"lamp": _draw_lamp, "tree": _draw_tree, "pole": _draw_simple, "fence": _draw_simple,
+                "building": _draw_building}
