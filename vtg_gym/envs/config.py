@@ -57,6 +57,8 @@ class DriveConfig:
         route_length / time_limit_speed + time_limit_extra [km/h, s].
     off_route_m: the episode ends (``off_route``) beyond this distance from the route [m]; 0 disables.
     scenery_seed: seed of the town's buildings and props (the town stays the same across episodes).
+    camera_enabled: render the front camera. False skips rendering and the ``image`` observation is
+        all zeros: only for privileged agents (the expert) that do not look at it, to save time.
     reward: reward weights.
     """
 
@@ -76,6 +78,7 @@ class DriveConfig:
     time_limit_extra_s: float = 20.0
     off_route_m: float = 15.0
     scenery_seed: int = 0
+    camera_enabled: bool = True
     reward: RewardConfig = field(default_factory=RewardConfig)
 
     def __post_init__(self) -> None:

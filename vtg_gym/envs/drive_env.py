@@ -120,6 +120,7 @@ class DriveEnv(gym.Env):
         self._warned_clip = False
         self.route: Route | None = None
         self._last_image: np.ndarray | None = None
+        self._blank: np.ndarray | None = None
 
     # -- episode ---------------------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
@@ -196,7 +197,13 @@ class DriveEnv(gym.Env):
 
     # -- observation and info --------------------------------------------------------------------
     def _observe(self, state, route_index: int) -> dict[str, Any]:
-        image = self.world.render(self.weather)
+        if self.config.camera_enabled:
+            image = self.world.render(self.weather)
+        else:
+            image = self._blank
+            if image is None:
+                c = self.config.camera
+                image = self._blank = np.zeros((c.height, c.width, 3), np.uint8)
         self._last_image = image
         (x0, y0), yaw0 = self._start
         c, s = np.cos(yaw0), np.sin(yaw0)
