@@ -12,7 +12,6 @@ on z >= 0, so a ray meets it before it meets the ground.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 from functools import lru_cache
 
 import numpy as np
@@ -26,30 +25,30 @@ RESOLUTIONS_M = (0.1, 0.4, 1.6)
 LOT, ROAD, SIDEWALK, MARKING = 0, 1, 2, 3
 
 
-@dataclass(frozen=True)
 class GroundMap:
-    """Ground colours (uint8 RGB) and surface classes per level; level k has ``RESOLUTIONS_M[k]`` metres per pixel."""
+    """Ground colours (uint8 RGB) and surface classes per level; level k has ``RESOLUTIONS_M[k]``
+    metres per pixel. All levels are also kept flattened end to end, so a lookup is one gather."""
 
-    x0: float
-    y0: float
-    colors: tuple[np.ndarray, ...]
-    classes: tuple[np.ndarray, ...]
+    def __init__(self, x0: float, y0: float, colors: list[np.ndarray], classes: list[np.ndarray]):
+        self.x0, self.y0 = x0, y0
+        self._flat_rgb = np.concatenate([c.reshape(-1, 3) for c in colors])
+        self._flat_cls = np.concatenate([c.reshape(-1) for c in classes])
+        sizes = [c.shape[0] * c.shape[1] for c in classes]
+        self._offset = np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(np.int64)
+        # Per-level images as views of the flat arrays (no second copy).
+        self.colors = tuple(self._flat_rgb[o:o + n].reshape(c.shape) for o, n, c in zip(self._offset, sizes, colors))
+        self.classes = tuple(self._flat_cls[o:o + n].reshape(c.shape) for o, n, c in zip(self._offset, sizes, classes))
+        self._h = np.array([c.shape[0] for c in classes], np.int64)
+        self._w = np.array([c.shape[1] for c in classes], np.int64)
+        self._inv_res = 1.0 / np.array(RESOLUTIONS_M)
 
     def lookup(self, x: np.ndarray, y: np.ndarray, level: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Colour (n, 3) uint8 and class (n,) of ground points, each at its level of detail."""
-        rgb = np.empty((len(x), 3), np.uint8)
-        cls = np.empty(len(x), np.uint8)
-        for k, res in enumerate(RESOLUTIONS_M):
-            sel = level == k
-            if not sel.any():
-                continue
-            img, cm = self.colors[k], self.classes[k]
-            h, w = cm.shape
-            col = np.clip(((x[sel] - self.x0) / res).astype(np.int64), 0, w - 1)
-            row = np.clip(((y[sel] - self.y0) / res).astype(np.int64), 0, h - 1)
-            rgb[sel] = img[row, col]
-            cls[sel] = cm[row, col]
-        return rgb, cls
+        inv = self._inv_res[level]
+        col = np.clip(((x - self.x0) * inv).astype(np.int64), 0, self._w[level] - 1)
+        row = np.clip(((y - self.y0) * inv).astype(np.int64), 0, self._h[level] - 1)
+        idx = self._offset[level] + row * self._w[level] + col
+        return self._flat_rgb[idx], self._flat_cls[idx]
 
 
 @lru_cache(maxsize=4)
@@ -93,7 +92,7 @@ def ground_map(town: Town) -> GroundMap:
         hh, ww = c.shape[0] // f * f, c.shape[1] // f * f
         colors.append(c[:hh, :ww].reshape(hh // f, f, ww // f, f, 3).mean(axis=(1, 3)).astype(np.uint8))
         classes.append(m[:hh:f, :ww:f].copy())
-    return GroundMap(x0, y0, tuple(colors), tuple(classes))
+    return GroundMap(x0, y0, colors, classes)
 
 
 def _rgb(c) -> tuple[int, int, int]:

@@ -94,18 +94,31 @@ def _draw_simple(mb: TiledMeshBuilder, p: Prop) -> None:
 
 
 def _draw_building(mb: TiledMeshBuilder, p: Prop) -> None:
+    """A box whose facade towards the road alternates wall and window strips, one pair per 3 m
+    storey. Strips tile the facade instead of overlaying it: TinyRenderer pays for overdraw."""
     w, dpt, h = p.size
-    mb.add_box(p.position, 0.0, (w, dpt, h), p.yaw, p.color, top_color=p.accent)
-    # Window bands on the facade facing the road, one per 3 m storey.
+    c, s = math.cos(p.yaw), math.sin(p.yaw)
+    ux, uy = np.array([c, s]) * w / 2, np.array([-s, c]) * dpt / 2
+    centre = np.asarray(p.position)
+    corners = [centre + sx * ux + sy * uy for sx, sy in ((-1, -1), (1, -1), (1, 1), (-1, 1))]
     f = np.asarray(p.facing)
-    along = np.array([math.cos(p.yaw), math.sin(p.yaw)])
-    face = np.asarray(p.position) + f * (dpt / 2 + 0.05)
-    a, b = face - along * (w / 2 - 1.0), face + along * (w / 2 - 1.0)
-    if np.dot(np.cross(np.append(b - a, 0), [0, 0, 1])[:2], f) < 0:
-        a, b = b, a  # make the band face the road
-    dark = tuple(0.35 * c for c in p.color)
+    dark = tuple(0.35 * ch for ch in p.color)
+    levels = [0.0]
     for z in np.arange(1.0, h - 1.5, 3.0):
-        mb.add_quad([a[0], a[1], z], [b[0], b[1], z], [b[0], b[1], z + 1.3], [a[0], a[1], z + 1.3], dark)
+        levels += [z, z + 1.3]
+    levels.append(h)
+    for k in range(4):
+        a, b = corners[k], corners[(k + 1) % 4]
+        edge = b - a
+        outward = np.array([edge[1], -edge[0]])  # right of a counter-clockwise edge
+        if np.dot(outward, f) > 0.5 * np.linalg.norm(edge):  # the facade facing the road
+            for i, (z0, z1) in enumerate(zip(levels[:-1], levels[1:])):
+                mb.add_quad([a[0], a[1], z0], [b[0], b[1], z0], [b[0], b[1], z1], [a[0], a[1], z1],
+                            dark if i % 2 == 1 else p.color)
+        else:
+            mb.add_quad([a[0], a[1], 0.0], [b[0], b[1], 0.0], [b[0], b[1], h], [a[0], a[1], h], p.color)
+    top = [np.array([q[0], q[1], h]) for q in corners]
+    mb.add_quad(*top, p.accent)
 
 
 PROP_DRAWERS = {"lamp": _draw_lamp, "tree": _draw_tree, "pole": _draw_simple, "fence": _draw_simple,

@@ -1,0 +1,59 @@
+"""The expert's tunable numbers, with units."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class ExpertConfig:
+    """Options of the expert autopilot.
+
+    target_speed_kmh: cruise speed [km/h]; None uses the env's ``DriveConfig.target_speed_kmh`` (40).
+    lookahead_min_m, lookahead_gain_s, lookahead_max_m: pure-pursuit look-ahead distance from the rear
+        axle, ``clip(min + gain * speed, min, max)`` [m, s, m].
+    max_lateral_accel_m_s2: speed in curves is limited to ``sqrt(a_lat / curvature)`` [m/s^2].
+    min_curve_speed_kmh: never plan slower than this for a curve alone [km/h].
+    curvature_window_m: curvature is the heading change over this arc length, centred [m].
+    preview_m: how far ahead curves and obstacles are considered [m].
+    comfort_decel_m_s2: deceleration used to plan slowing for curves and obstacles [m/s^2].
+    speed_kp_per_s, speed_ki_per_s2: PI gains of the speed controller, acceleration per m/s of error
+        [1/s] and per m of integrated error [1/s^2].
+    integral_limit_m: clamp of the integrated speed error [m s^-1 s].
+    stop_gap_m: bumper-to-footprint distance at which the expert stands still behind an obstacle [m].
+    time_gap_s: extra following distance per m/s of the lead vehicle's speed [s].
+    corridor_margin_m: an obstacle is in the path when its footprint comes within half the ego width
+        plus this margin of the route's centre line [m].
+    pedestrian_margin_m: extra corridor margin for pedestrians [m].
+    prediction_horizon_s, prediction_step_s: obstacles are extrapolated at constant velocity over this
+        horizon at this step, and the ego along the route at its speed, to see who will cut in [s].
+    """
+
+    target_speed_kmh: float | None = None
+    lookahead_min_m: float = 3.0
+    lookahead_gain_s: float = 0.45
+    lookahead_max_m: float = 9.0
+    max_lateral_accel_m_s2: float = 2.0
+    min_curve_speed_kmh: float = 12.0
+    curvature_window_m: float = 3.0
+    preview_m: float = 45.0
+    comfort_decel_m_s2: float = 2.5
+    speed_kp_per_s: float = 1.2
+    speed_ki_per_s2: float = 0.15
+    integral_limit_m: float = 4.0
+    stop_gap_m: float = 4.0
+    time_gap_s: float = 1.2
+    corridor_margin_m: float = 0.6
+    pedestrian_margin_m: float = 1.0
+    prediction_horizon_s: float = 3.0
+    prediction_step_s: float = 0.25
+
+    def __post_init__(self) -> None:
+        for name in ("lookahead_min_m", "lookahead_max_m", "max_lateral_accel_m_s2", "curvature_window_m",
+                     "preview_m", "comfort_decel_m_s2", "prediction_step_s"):
+            if getattr(self, name) <= 0:
+                raise ValueError(f"ExpertConfig.{name} must be positive, got {getattr(self, name)}")
+        if self.lookahead_max_m < self.lookahead_min_m:
+            raise ValueError("ExpertConfig.lookahead_max_m must be >= lookahead_min_m")
+        if self.target_speed_kmh is not None and self.target_speed_kmh <= 0:
+            raise ValueError(f"ExpertConfig.target_speed_kmh must be positive, got {self.target_speed_kmh}")
