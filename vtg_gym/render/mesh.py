@@ -8,9 +8,6 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-from shapely import constrained_delaunay_triangles
-from shapely import box as shapely_box
-from shapely.geometry.base import BaseGeometry
 
 RGB = tuple[float, float, float]
 
@@ -87,9 +84,6 @@ class TiledMeshBuilder:
         x, y = self.x0 + i * self.tile_m, self.y0 + j * self.tile_m
         return x, y, x + self.tile_m, y + self.tile_m
 
-    def _mesh(self, x: float, y: float) -> Mesh:
-        return self.tiles.setdefault(self.tile_of(x, y), Mesh())
-
     # -- primitives -----------------------------------------------------------------------------
     def add_triangles(self, tris: np.ndarray, color: RGB) -> None:
         """Triangles (n, 3, 3) in one colour, each placed in the tile of its centroid; flat normals."""
@@ -127,32 +121,10 @@ class TiledMeshBuilder:
         if not skip_bottom:
             self.add_quad(lo[3], lo[2], lo[1], lo[0], color)
 
-    def add_polygon(self, geom: BaseGeometry, z: float, color: RGB, cell_m: float = 10.0) -> None:
-        """Fill a (multi)polygon at height ``z``, facing up, clipped into ``cell_m`` squares.
-
-        TinyRenderer's cost grows with the screen area of each triangle's bounding box, and huge
-        triangles that reach behind the camera are the most expensive: small cells keep them cheap.
-        """
-        if geom.is_empty:
-            return
-        gx0, gy0, gx1, gy1 = geom.bounds
-        x0 = self.x0 + math.floor((gx0 - self.x0) / cell_m) * cell_m
-        y0 = self.y0 + math.floor((gy0 - self.y0) / cell_m) * cell_m
-        uv = self.palette.uv(color)
-        for x in np.arange(x0, gx1, cell_m):
-            for y in np.arange(y0, gy1, cell_m):
-                part = geom.intersection(shapely_box(x, y, x + cell_m, y + cell_m))
-                if part.is_empty or part.area < 1e-6:
-                    continue
-                tris = _triangulate(part)
-                if len(tris):
-                    t3 = np.concatenate([tris, np.full(tris.shape[:2] + (1,), z)], axis=2)
-                    key = self.tile_of(x + cell_m / 2, y + cell_m / 2)
-                    self.tiles.setdefault(key, Mesh()).add(t3, np.tile([0.0, 0.0, 1.0], (t3.shape[0] * 3, 1)), uv)
-
     def add_wall_along(self, coords: np.ndarray, z0: float, z1: float, color: RGB, piece_m: float = 4.0) -> None:
         """Vertical faces along a polyline, facing its left side (for kerbs: road on the left), in
-        pieces of at most ``piece_m`` (long slivers are slow to rasterise, see ``add_polygon``)."""
+        pieces of at most ``piece_m``: TinyRenderer pays for each triangle's screen bounding box, so
+        long slivers are slow."""
         coords = _subdivide(np.asarray(coords, dtype=float), piece_m)
         for a, b in zip(coords[:-1], coords[1:]):
             if np.linalg.norm(b - a) < 1e-6:
@@ -167,15 +139,3 @@ def _subdivide(coords: np.ndarray, piece_m: float) -> np.ndarray:
         n = max(1, int(math.ceil(np.linalg.norm(b - a) / piece_m)))
         out.extend(a + (b - a) * (k / n) for k in range(1, n + 1))
     return np.asarray(out)
-
-
-def _triangulate(geom: BaseGeometry) -> np.ndarray:
-    """Counter-clockwise (upward-facing) triangles (n, 3, 2) covering a polygon."""
-    out = []
-    for tri in constrained_delaunay_triangles(geom).geoms:
-        pts = np.asarray(tri.exterior.coords)[:3]
-        area = (pts[1, 0] - pts[0, 0]) * (pts[2, 1] - pts[0, 1]) - (pts[2, 0] - pts[0, 0]) * (pts[1, 1] - pts[0, 1])
-        if abs(area) < 1e-9:
-            continue
-        out.append(pts if area > 0 else pts[::-1])
-    return np.array(out).reshape(-1, 3, 2)

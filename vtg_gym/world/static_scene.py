@@ -18,7 +18,7 @@ from PIL import Image
 from vtg_gym.geometry import yaw_to_quaternion
 from vtg_gym.render.mesh import Palette
 from vtg_gym.town import Town
-from vtg_gym.world.town_meshes import build_town_meshes
+from vtg_gym.world.town_meshes import TILE_M, build_town_meshes
 
 GROUND_FRICTION = 1.0
 SOLID_KINDS = {"lamp", "tree", "pole", "fence", "building"}
@@ -76,10 +76,9 @@ class StaticScene:
     def _create_solids(self) -> list[int]:
         """One compound collision body per tile holding the footprints of its solid props."""
         groups: dict[tuple[int, int], list] = {}
-        tile = 40.0
         for prop in self.town.props:
             if prop.kind in SOLID_KINDS:
-                key = (int(prop.position[0] // tile), int(prop.position[1] // tile))
+                key = (int(prop.position[0] // TILE_M), int(prop.position[1] // TILE_M))
                 groups.setdefault(key, []).append(prop)
         ids = []
         for key in sorted(groups):
