@@ -11,6 +11,8 @@ the traffic add on top.
     python experiments/bench_env.py --steps 300 --fast
 
 Prints one line per configuration and the ratio env time / reference time (goal: <= 2x, >= 100 steps/s).
+Times are CPU time of this process (``time.process_time``), so other load on the machine does not
+distort the ratio; on an idle core wall time is the same.
 """
 
 from __future__ import annotations
@@ -42,7 +44,7 @@ def reference_steps_per_s(steps: int, height: int, width: int, substeps: int) ->
         car = p.loadURDF("racecar/racecar.urdf", [0, 0, 0.3], globalScaling=8, physicsClientId=c)
         wheels, steering = [2, 3, 5, 7], [4, 6]
         proj = p.computeProjectionMatrixFOV(47.5, width / height, 0.2, 150, physicsClientId=c)
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         for k in range(steps):
             for j in wheels:
                 p.setJointMotorControl2(car, j, p.VELOCITY_CONTROL, targetVelocity=20.0, force=800.0, physicsClientId=c)
@@ -56,7 +58,7 @@ def reference_steps_per_s(steps: int, height: int, width: int, substeps: int) ->
             view = p.computeViewMatrix(eye.tolist(), (eye + rot[:, 0]).tolist(), [0, 0, 1], physicsClientId=c)
             p.getCameraImage(width, height, view, proj, renderer=p.ER_TINY_RENDERER, shadow=0,
                              flags=p.ER_NO_SEGMENTATION_MASK, physicsClientId=c)
-        return steps / (time.perf_counter() - t0)
+        return steps / (time.process_time() - t0)
     finally:
         p.disconnect(c)
 
@@ -67,14 +69,14 @@ def env_steps_per_s(steps: int, **options) -> float:
         env.reset(seed=0)
         rng = np.random.default_rng(0)
         n = 0
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         while n < steps:
             steer = float(np.clip(rng.normal(0, 0.05), -1, 1))
             _, _, term, trunc, _ = env.step(np.array([steer, 0.45, 0.0], np.float32))
             n += 1
             if term or trunc:
                 env.reset()
-        return steps / (time.perf_counter() - t0)
+        return steps / (time.process_time() - t0)
     finally:
         env.close()
 

@@ -31,24 +31,33 @@ class GroundMap:
 
     def __init__(self, x0: float, y0: float, colors: list[np.ndarray], classes: list[np.ndarray]):
         self.x0, self.y0 = x0, y0
-        self._flat_rgb = np.concatenate([c.reshape(-1, 3) for c in colors])
-        self._flat_cls = np.concatenate([c.reshape(-1) for c in classes])
-        sizes = [c.shape[0] * c.shape[1] for c in classes]
-        self._offset = np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(np.int64)
-        # Per-level images as views of the flat arrays (no second copy).
-        self.colors = tuple(self._flat_rgb[o:o + n].reshape(c.shape) for o, n, c in zip(self._offset, sizes, colors))
-        self.classes = tuple(self._flat_cls[o:o + n].reshape(c.shape) for o, n, c in zip(self._offset, sizes, classes))
-        self._h = np.array([c.shape[0] for c in classes], np.int64)
-        self._w = np.array([c.shape[1] for c in classes], np.int64)
+        # Texels packed as R, G, B, class bytes in one uint32: a lookup is a single gather.
+        packed = [np.concatenate([c, k[..., None]], axis=-1).reshape(-1, 4) for c, k in zip(colors, classes)]
+        self._texels = np.ascontiguousarray(np.concatenate(packed)).view(np.uint32).reshape(-1)
+        sizes = [k.size for k in classes]
+        offset = np.concatenate([[0], np.cumsum(sizes)[:-1]])
+        as_bytes = self._texels.view(np.uint8).reshape(-1, 4)
+        # Per-level images as views of the packed array (no second copy).
+        self.colors = tuple(as_bytes[o:o + n, :3].reshape(c.shape) for o, n, c in zip(offset, sizes, colors))
+        self.classes = tuple(as_bytes[o:o + n, 3].reshape(k.shape) for o, n, k in zip(offset, sizes, classes))
+        # Per-level constants, indexed by level: offset, width, height, 1 / resolution.
+        self._offset = offset.astype(np.int64)
+        self._w = np.array([k.shape[1] for k in classes], np.int64)
+        self._h = np.array([k.shape[0] for k in classes], np.int64)
         self._inv_res = 1.0 / np.array(RESOLUTIONS_M)
 
     def lookup(self, x: np.ndarray, y: np.ndarray, level: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Colour (n, 3) uint8 and class (n,) of ground points, each at its level of detail."""
+        texels = self.texels(x, y, level).view(np.uint8).reshape(-1, 4)
+        return texels[:, :3], texels[:, 3]
+
+    def texels(self, x: np.ndarray, y: np.ndarray, level: np.ndarray) -> np.ndarray:
+        """Packed texels (uint32: R, G, B, class bytes) of ground points at their levels."""
         inv = self._inv_res[level]
-        col = np.clip(((x - self.x0) * inv).astype(np.int64), 0, self._w[level] - 1)
+        w = self._w[level]
+        col = np.clip(((x - self.x0) * inv).astype(np.int64), 0, w - 1)
         row = np.clip(((y - self.y0) * inv).astype(np.int64), 0, self._h[level] - 1)
-        idx = self._offset[level] + row * self._w[level] + col
-        return self._flat_rgb[idx], self._flat_cls[idx]
+        return self._texels[self._offset[level] + row * w + col]
 
 
 @lru_cache(maxsize=4)
@@ -110,29 +119,33 @@ class GroundCaster:
         self._level_edges = np.array(RESOLUTIONS_M[1:]) / 2
         u = (np.arange(width) + 0.5 - width / 2) / self.fx
         v = (np.arange(height) + 0.5 - height / 2) / self.fx
-        self._u, self._v = np.meshgrid(u.astype(np.float64), v.astype(np.float64))  # right, down
+        uu, vv = np.meshgrid(u, v)  # camera right and down, per unit of forward
+        self._u, self._v = uu.ravel(), vv.ravel()
+        # A pixel's ground footprint is t * (1 + u^2 + v^2) / (fx * |dz|) for ray depth t.
+        self._q = (1.0 + self._u ** 2 + self._v ** 2) / self.fx
 
     def cast(self, eye: np.ndarray, forward: np.ndarray, up: np.ndarray, empty: np.ndarray,
              shade: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """For the pixels ``empty`` (nothing drawn) whose ray meets the ground within ``far_m``:
-        return (mask, rgb uint8 (n, 3) already shaded by ``shade`` (3,), depth along the optical
-        axis (n,), surface class (n,))."""
+        return (flat pixel indices (n,), rgb uint8 (n, 3) shaded by ``shade`` (3,), depth along the
+        optical axis (n,), surface class (n,))."""
         right = np.cross(forward, up)
-        u, v = self._u[empty], self._v[empty]
-        dz = forward[2] + u * right[2] - v * up[2]
-        t = np.where(dz < -1e-6, -eye[2] / np.minimum(dz, -1e-6), np.inf)  # depth along the optical axis
-        hit = t < self.far_m
-        t = t[hit]
-        u, v, dz = u[hit], v[hit], dz[hit]
+        dz = forward[2] + self._u * right[2] - self._v * up[2]
+        with np.errstate(divide="ignore"):
+            t = -eye[2] / dz  # ray depth along the optical axis where it meets z = 0
+        idx = np.flatnonzero(empty.ravel() & (dz < -1e-6) & (t < self.far_m))
+        t, u, v, dz = t[idx], self._u[idx], self._v[idx], dz[idx]
         x = eye[0] + t * (forward[0] + u * right[0] - v * up[0])
         y = eye[1] + t * (forward[1] + u * right[1] - v * up[1])
-        # Footprint of one pixel on the ground, stretched at grazing angles.
-        ray_len = t * np.sqrt(1.0 + u * u + v * v)
-        footprint = ray_len / self.fx * np.sqrt(1.0 + u * u + v * v) / np.maximum(-dz, 0.05)
-        level = np.searchsorted(self._level_edges, footprint).astype(np.int8)
-        rgb, cls = self.ground.lookup(x, y, level)
-        mask = np.zeros(empty.shape, bool)
-        idx = np.flatnonzero(empty)[hit]
-        mask.flat[idx] = True
-        shaded = np.clip(rgb.astype(np.float32) * shade, 0, 255).astype(np.uint8)
-        return mask, shaded, t.astype(np.float32), cls
+        level = np.searchsorted(self._level_edges, t * self._q[idx] / -dz)
+        texels = self.ground.texels(x, y, level).view(np.uint8).reshape(-1, 4)
+        lut = self._shade_lut(tuple(float(c) for c in shade))
+        shaded = np.stack([lut[c][texels[:, c]] for c in range(3)], axis=1)
+        return idx, shaded, t.astype(np.float32), texels[:, 3]
+
+    @staticmethod
+    @lru_cache(maxsize=16)
+    def _shade_lut(shade: tuple[float, float, float]) -> tuple[np.ndarray, ...]:
+        """Per channel, the shaded value of each of the 256 input values (a gather beats float maths)."""
+        v = np.arange(256, dtype=np.float64)
+        return tuple(np.minimum(np.round(v * g), 255).astype(np.uint8) for g in shade)

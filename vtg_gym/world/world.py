@@ -95,10 +95,10 @@ class World:
         rgb, depth = camera.render(pose, lighting)
         empty = depth >= cfg.far_m * 0.999
         surface = np.where(empty, SKY, OBJECT).astype(np.uint8)
-        mask, ground_rgb, ground_depth, cls = ground.cast(pose.eye, pose.forward, pose.up, empty, ground_shade(lighting))
-        rgb[mask] = ground_rgb
-        depth[mask] = ground_depth
-        surface[mask] = cls
+        idx, ground_rgb, ground_depth, cls = ground.cast(pose.eye, pose.forward, pose.up, empty, ground_shade(lighting))
+        rgb.reshape(-1, 3)[idx] = ground_rgb
+        depth.reshape(-1)[idx] = ground_depth
+        surface.reshape(-1)[idx] = cls
         return Frame(rgb, depth, surface)
 
     def close(self) -> None:
