@@ -132,7 +132,7 @@ class DriveEnv(gym.Env):
         self.route = self.planner.random_route(rng, *cfg.route_length_m)
         self.weather_name = cfg.weathers[int(rng.integers(len(cfg.weathers)))]
         self.weather = WeatherRenderer(get_weather(self.weather_name), cfg.camera.height, cfg.camera.width,
-                                       cfg.camera.far_m, seed=int(rng.integers(2**31)))
+                                       cfg.camera.far_m, seed=int(rng.integers(2**31)), fov_deg=cfg.camera.fov_deg)
         start_xy, start_yaw = self.route.xy[0], float(self.route.yaw[0])
         first_2s = self.route.xy[: self.route.index_at(2.0 * cfg.target_speed_m_s + 5.0) + 1]
         self.world.reset(rng, start_xy, start_yaw, first_2s)
@@ -274,8 +274,8 @@ class DriveEnv(gym.Env):
         frame = self.world.render_frame(self._chase, self._chase_ground, pose, self.weather.preset.lighting)
         if self._chase_weather is None or self._chase_weather.preset is not self.weather.preset:
             self._chase_weather = WeatherRenderer(self.weather.preset, CHASE_CAMERA.height, CHASE_CAMERA.width,
-                                                  CHASE_CAMERA.far_m, seed=0)
-        return self._chase_weather.apply(frame)
+                                                  CHASE_CAMERA.far_m, seed=0, fov_deg=CHASE_CAMERA.fov_deg)
+        return self._chase_weather.apply(frame, pose)
 
     def close(self):
         if getattr(self, "world", None) is not None:

@@ -86,7 +86,7 @@ class World:
         """The front camera image of the ego vehicle under ``weather`` (uint8 HxWx3)."""
         state = self.ego.state()
         pose = mount_pose(state.position, state.rotation, self.ego.spec.camera)
-        return weather.apply(self.render_frame(self.camera, self.ground, pose, weather.preset.lighting))
+        return weather.apply(self.render_frame(self.camera, self.ground, pose, weather.preset.lighting), pose)
 
     def render_frame(self, camera: Camera, ground: GroundCaster, pose, lighting: Lighting) -> Frame:
         """Render 3D geometry with TinyRenderer, then cast the ground into the pixels left empty."""
