@@ -91,3 +91,25 @@ def test_time_limit_follows_route_length(env):
     _, info = env.reset(seed=7)
     cfg = env.unwrapped.config
     assert info["time_limit_s"] == pytest.approx(info["route_length_m"] / (cfg.time_limit_speed_kmh / 3.6) + cfg.time_limit_extra_s)
+
+
+def test_reset_option_sets_the_weather_of_one_episode(env):
+    _, info = env.reset(seed=8, options={"weather": "foggy_day"})
+    assert info["weather"] == "foggy_day"
+    _, info = env.reset(seed=8)
+    assert info["weather"] == "clear_day"
+    with pytest.raises(ValueError, match="clear_sunset"):
+        env.reset(seed=8, options={"weather": "hail"})
+    with pytest.raises(ValueError, match="valid options"):
+        env.reset(seed=8, options={"start": 3})
+
+
+def test_goal_counts_only_at_the_end_of_the_route():
+    from vtg_gym.routing.planner import RoutePlanner
+    from vtg_gym.town import load_town
+
+    planner = RoutePlanner(load_town("Town02").graph)
+    rng = np.random.default_rng(0)
+    for _ in range(50):
+        route = planner.random_route(rng, 200, 300)
+        assert np.linalg.norm(route.goal - route.xy[0]) >= 20.0

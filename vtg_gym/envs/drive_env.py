@@ -43,6 +43,7 @@ off_route).
 detail; the same seed and the same actions give bit-identical observations.
 
 **Options**: every field of ``vtg_gym.envs.config.DriveConfig`` is a keyword of ``gymnasium.make``.
+``reset(options={"weather": name})`` overrides the weather of one episode (any valid name).
 """
 
 from __future__ import annotations
@@ -68,7 +69,8 @@ from vtg_gym.traffic.base import Obstacle
 from vtg_gym.vehicles.spec import VehicleSpec, get_vehicle_spec
 from vtg_gym.vehicles.vehicle import VehicleState
 from vtg_gym.weather.effects import WeatherRenderer
-from vtg_gym.weather.presets import get_weather
+from vtg_gym.strict import choice
+from vtg_gym.weather.presets import WEATHERS, get_weather
 from vtg_gym.world.collision import CollisionClass
 from vtg_gym.world.world import World
 
@@ -125,12 +127,15 @@ class DriveEnv(gym.Env):
     # -- episode ---------------------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         super().reset(seed=seed)
+        options = dict(options or {})
+        weather = options.pop("weather", None)
         if options:
-            raise ValueError(f"reset options are not supported (got {sorted(options)}); configure the env instead")
+            raise ValueError(f"unknown reset option(s) {sorted(options)}; valid options are ['weather']")
         cfg = self.config
         rng = self.np_random
         self.route = self.planner.random_route(rng, *cfg.route_length_m)
-        self.weather_name = cfg.weathers[int(rng.integers(len(cfg.weathers)))]
+        sampled = cfg.weathers[int(rng.integers(len(cfg.weathers)))]  # drawn always: the rng stream stays the same
+        self.weather_name = sampled if weather is None else choice(weather, WEATHERS, "weather")
         self.weather = WeatherRenderer(get_weather(self.weather_name), cfg.camera.height, cfg.camera.width,
                                        cfg.camera.far_m, seed=int(rng.integers(2**31)), fov_deg=cfg.camera.fov_deg)
         start_xy, start_yaw = self.route.xy[0], float(self.route.yaw[0])
@@ -164,7 +169,7 @@ class DriveEnv(gym.Env):
         outcome = None
         if contact.kind != CollisionClass.NONE:
             outcome = "collision"
-        elif to_goal <= cfg.goal_tolerance_m:
+        elif to_goal <= cfg.goal_tolerance_m and proj.s >= self.route.length - 2 * cfg.goal_tolerance_m:
             outcome = "success"
         elif cfg.off_route_m > 0 and abs(proj.lateral) > cfg.off_route_m:
             outcome = "off_route"

@@ -60,14 +60,17 @@ class RoutePlanner:
         return LanePoint(lane.id, int(rng.integers(k, max(n - k, k + 1))))
 
     def random_route(self, rng: np.random.Generator, min_length_m: float, max_length_m: float,
-                     max_tries: int = 500) -> Route:
-        """A route between random start and goal points whose length is in [min, max] metres."""
+                     max_tries: int = 500, min_goal_distance_m: float = 20.0) -> Route:
+        """A route between random start and goal points whose length is in [min, max] metres and whose
+        goal is at least ``min_goal_distance_m`` from its start in a straight line (a route round a
+        block back to its start would otherwise look finished before it began)."""
         if not 0 < min_length_m <= max_length_m:
             raise ValueError(f"route length range must satisfy 0 < min <= max, got [{min_length_m}, {max_length_m}]")
         for _ in range(max_tries):
             start, goal = self.random_lane_point(rng), self.random_lane_point(rng)
             route = self.plan(start, goal)
-            if min_length_m <= route.length <= max_length_m:
+            if (min_length_m <= route.length <= max_length_m
+                    and np.linalg.norm(route.goal - route.xy[0]) >= min(min_goal_distance_m, min_length_m / 2)):
                 return route
         raise ValueError(f"no route of length [{min_length_m}, {max_length_m}] m found in {max_tries} tries; "
                          "the town may be too small for this range")
