@@ -13,8 +13,11 @@ ENV_PRESETS: dict[str, dict[str, Any]] = {
     "vtg_gym/Drive-v0": {},
     # The six AddNoise benchmark conditions (the noise itself is the AddNoise wrapper's job).
     "vtg_gym/Drive-TrainingConditions-Empty-v0": dict(town="Town01", vehicle="car", traffic="empty", weather="all"),
+    "vtg_gym/Drive-TrainingConditions-Dynamic-v0": dict(town="Town01", vehicle="car", traffic="dynamic", weather="all"),
     "vtg_gym/Drive-NewVehicle-Empty-v0": dict(town="Town01", vehicle="motorcycle", traffic="empty", weather="all"),
+    "vtg_gym/Drive-NewVehicle-Dynamic-v0": dict(town="Town01", vehicle="motorcycle", traffic="dynamic", weather="all"),
     "vtg_gym/Drive-NewVehicleTown-Empty-v0": dict(town="Town02", vehicle="motorcycle", traffic="empty", weather="all"),
+    "vtg_gym/Drive-NewVehicleTown-Dynamic-v0": dict(town="Town02", vehicle="motorcycle", traffic="dynamic", weather="all"),
 }
 
 
