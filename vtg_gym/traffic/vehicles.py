@@ -27,6 +27,7 @@ from vtg_gym.traffic.network import LaneNetwork
 
 PLAN = 4  # lanes in a vehicle's plan
 EGO_NEAR_JUNCTION_M = 45.0  # the ego can be in a connector's way only this close to its junction [m]
+EGO_LOOKAHEAD_STEPS_S = (0.0, 0.75, 1.5, 2.25, 3.0)  # times at which the ego's predicted footprint is tested [s]
 
 
 class VehicleFleet:
@@ -204,9 +205,12 @@ class VehicleFleet:
                 elif any(lane == exit_lane and c < need + cfg.crossing_clearance_m for lane, c in crossings):
                     blocked[conn] = True
                 elif ego_xy is not None and np.hypot(*(ego_xy - self._node_xy[conn])) < EGO_NEAR_JUNCTION_M:
-                    d = ego.distance_to(self.geo.path[conn])[0].min()
+                    # The ego is in the way if it is, or within EGO_LOOKAHEAD_S at its speed will be,
+                    # near the connector's swept path or the exit lane: a vehicle that entered the
+                    # junction in front of an arriving ego would have to stop in it, and both would wait.
                     xy, _ = net.pose(np.full(8, exit_lane), np.linspace(0.0, need, 8))
-                    d = min(d, ego.distance_to(xy)[0].min())
+                    pts = np.concatenate([self.geo.path[conn], xy])
+                    d = min(_shifted(ego, tau).distance_to(pts)[0].min() for tau in EGO_LOOKAHEAD_STEPS_S)
                     blocked[conn] = d < SWEPT_HALF_WIDTH_M + 0.3
         jm.update(self.s, requests, self.plan[:, 0], blocked)
 
@@ -291,3 +295,8 @@ class VehicleFleet:
         if sel.any():
             add_stop(act[sel], np.maximum(g[sel], 0.0))
         return gap, inter, v_cap, stop_gap
+
+
+def _shifted(fp: obb.Footprints, tau: float) -> obb.Footprints:
+    """The footprints moved ``tau`` seconds ahead at their current velocity."""
+    return obb.Footprints(fp.centre + fp.velocity * tau, fp.yaw, fp.half_l, fp.half_w, fp.velocity)
