@@ -54,7 +54,22 @@ EPISODE_ATTRS: dict[str, str] = {
     "dt": "control period [s]",
     "route_length": "length of the planned route [m]",
     "camera": "camera resolution and field of view: {height, width, fov_deg}",
+    # Written by ``python -m vtg_gym.collect`` (optional for other writers):
+    "agent": "the driver that recorded the episode, e.g. expert",
+    "steps": "number of control steps T",
+    "distance_m": "path length driven by the ego (sum of its position steps) [m]",
+    "duration_s": "simulated duration T * dt [s]",
+    "route_completion": "fraction of the route driven at the end, 0..1",
+    "collision": "contact class that ended the episode, or none",
+    "noise_period_s": "AddNoise period while recording [s] (null without noise)",
+    "noise_events": "number of AddNoise perturbations begun in the episode",
+    "noise_config": "the AddNoise options: period, durations, magnitudes, shape",
+    "condition_index": "index of the episode among those of its (town, vehicle, traffic, weather)",
 }
+
+#: The observation after the last step (the episode's terminal observation), stored once per episode
+#: as ``final/<name>`` when the writer has it; same dtypes and units as the per-step fields.
+FINAL_FIELDS = ("image", "position", "yaw", "speed", "command")
 
 OUTCOMES = ("success", "collision", "timeout", "off_route")
 

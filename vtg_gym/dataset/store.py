@@ -24,7 +24,7 @@ from typing import Any
 
 import numpy as np
 
-from vtg_gym.dataset.schema import STEP_FIELDS, validate_steps
+from vtg_gym.dataset.schema import FINAL_FIELDS, STEP_FIELDS, validate_steps
 
 FORMAT = "vtg_gym.episodes"
 FORMAT_VERSION = 1
@@ -32,6 +32,8 @@ META_FILE = "dataset.json"
 EPISODE_DIR = "episodes"
 _EPISODE_RE = re.compile(r"^ep_(\d{6,})\.npz$")
 _ATTRS_KEY = "__attrs__"
+_FINAL_PREFIX = "final/"
+_TMP_RE = re.compile(r"^\.ep_\d{6,}\.npz\.\d+\.tmp$")
 
 
 class DatasetError(RuntimeError):
@@ -51,10 +53,19 @@ def create(root: str | os.PathLike, meta: dict[str, Any] | None = None) -> Path:
     return root
 
 
-def write_episode(root: str | os.PathLike, episode_id: int, steps: dict[str, np.ndarray], attrs: dict[str, Any]) -> Path:
-    """Write one episode atomically. ``steps`` must hold every field of ``STEP_FIELDS``."""
+def write_episode(root: str | os.PathLike, episode_id: int, steps: dict[str, np.ndarray], attrs: dict[str, Any],
+                  final: dict[str, np.ndarray] | None = None) -> Path:
+    """Write one episode atomically. ``steps`` must hold every field of ``STEP_FIELDS``; ``final``
+    (optional) the terminal observation's fields of ``FINAL_FIELDS`` (without a time axis)."""
     validate_steps(steps)
     arrays = {name: np.asarray(steps[name], dtype=STEP_FIELDS[name].dtype) for name in STEP_FIELDS}
+    for name, value in (final or {}).items():
+        if name not in FINAL_FIELDS:
+            raise ValueError(f"final observation field {name!r} is not one of {list(FINAL_FIELDS)}")
+        arr = np.asarray(value, dtype=STEP_FIELDS[name].dtype)
+        if arr.shape != arrays[name].shape[1:]:
+            raise ValueError(f"final {name!r} has shape {arr.shape}, steps have {arrays[name].shape[1:]}")
+        arrays[_FINAL_PREFIX + name] = arr
     attrs = dict(attrs, episode_id=int(episode_id))
     arrays[_ATTRS_KEY] = np.array(json.dumps(attrs, sort_keys=True))
     path = episode_path(root, episode_id)
@@ -90,6 +101,9 @@ class Episode:
         if _ATTRS_KEY not in self._arrays:
             raise DatasetError(f"{path} is not a vtg_gym episode: it has no attributes record")
         self.attrs: dict[str, Any] = json.loads(str(self._arrays.pop(_ATTRS_KEY)))
+        #: The terminal observation (fields of FINAL_FIELDS), empty when the writer did not store it.
+        self.final: dict[str, np.ndarray] = {k[len(_FINAL_PREFIX):]: self._arrays.pop(k)
+                                             for k in list(self._arrays) if k.startswith(_FINAL_PREFIX)}
         try:
             self._length = validate_steps(self._arrays)
         except ValueError as e:
@@ -163,6 +177,39 @@ def episode_ids(root: str | os.PathLike) -> list[int]:
         return []
     ids = [int(m.group(1)) for m in (_EPISODE_RE.match(p.name) for p in ep_dir.iterdir()) if m]
     return sorted(ids)
+
+
+def read_attrs(root: str | os.PathLike, episode_id: int) -> dict[str, Any]:
+    """An episode's attributes without loading its arrays (fast: for summaries and resuming)."""
+    path = episode_path(root, episode_id)
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            return json.loads(str(z[_ATTRS_KEY]))
+    except (zipfile.BadZipFile, EOFError, OSError, ValueError, KeyError) as e:
+        raise DatasetError(f"corrupted episode file {path}: {e}") from e
+
+
+def remove_stale_temporaries(root: str | os.PathLike) -> int:
+    """Delete the temporary files that writers killed mid-write left behind; return how many.
+    Only call this while no writer is active in ``root``."""
+    ep_dir = Path(root) / EPISODE_DIR
+    if not ep_dir.is_dir():
+        return 0
+    stale = [p for p in ep_dir.iterdir() if _TMP_RE.match(p.name)]
+    for p in stale:
+        p.unlink(missing_ok=True)
+    return len(stale)
+
+
+def read_meta(root: str | os.PathLike) -> dict[str, Any] | None:
+    """The ``meta`` of a dataset directory's ``dataset.json``, or None if it has none."""
+    path = Path(root) / META_FILE
+    if not path.is_file():
+        return None
+    try:
+        return json.loads(path.read_text()).get("meta", {})
+    except (json.JSONDecodeError, UnicodeDecodeError) as e:
+        raise DatasetError(f"corrupted dataset metadata {path}: {e}") from e
 
 
 def load(path: str | os.PathLike) -> Dataset:

@@ -1,9 +1,14 @@
 """The privileged expert autopilot: the data collector's driver and the benchmark's upper bound.
 
-It reads ``env.unwrapped.privileged()`` (route, ego state, vehicle spec, other road users), follows the
-route's lane centre with pure pursuit, tracks a target speed (40 km/h by default) with a PI controller
-on acceleration, slows for curves, follows vehicles ahead at a time gap and stops for pedestrians and
-vehicles in its path. It drives any vehicle: every gain is scaled by the vehicle's spec.
+It reads ``env.unwrapped.privileged()`` (route, ego state, vehicle spec, other road users) and the town's
+road graph, follows the route's lane centre with pure pursuit (plus yaw-rate damping, which keeps the
+short motorcycle from fishtailing after a perturbation), tracks a target speed (40 km/h by default) with
+a PI controller on acceleration, slows for curves, follows vehicles ahead at a time gap, stops for
+pedestrians and vehicles in its path (earlier for vehicles turning across it; it creeps past a standing
+vehicle that leaves room), brakes for anything straight ahead of its own heading (after a perturbation
+pushed it off the route), and waits before a junction while another vehicle is inside it
+(``vtg_gym.expert.junctions``). It drives any vehicle: every gain is scaled by the vehicle's spec.
+``vtg_gym.expert.sb3.ExpertPolicy`` wraps it as a Stable-Baselines3 policy for imitation's DAgger.
 """
 
 from vtg_gym.expert.agent import ExpertAgent

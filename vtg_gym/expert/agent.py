@@ -11,7 +11,8 @@ import numpy as np
 from vtg_gym.expert.config import ExpertConfig
 from vtg_gym.expert.lateral import lookahead_distance, point_at, pure_pursuit_angle
 from vtg_gym.expert.longitudinal import SpeedController, curve_speed_limit, route_curvature
-from vtg_gym.expert.obstacles import obstacle_limit
+from vtg_gym.expert.junctions import junction_gate, route_junctions
+from vtg_gym.expert.obstacles import heading_box_limit, obstacle_limit
 from vtg_gym.strict import check_keys
 
 
@@ -61,6 +62,8 @@ class ExpertAgent:
         self._curvature = route_curvature(st.route, self.config.curvature_window_m)
         cfg = self.config
         self._speed = SpeedController(st.vehicle, cfg.speed_kp_per_s, cfg.speed_ki_per_s2, cfg.integral_limit_m)
+        graph = getattr(getattr(base, "town", None), "graph", None)
+        self._junctions = route_junctions(st.route, graph) if (cfg.junction_gate and graph is not None) else []
         self._s_rear = 0.0
         self.last = None
 
@@ -77,6 +80,9 @@ class ExpertAgent:
         self._s_rear = route.project(rear, ego.yaw, s_hint=self._s_rear).s
         ld = lookahead_distance(v, cfg.lookahead_min_m, cfg.lookahead_gain_s, cfg.lookahead_max_m)
         delta = pure_pursuit_angle(rear, ego.yaw, point_at(route, self._s_rear + ld), spec.wheelbase_m)
+        if cfg.yaw_damping and v > 1.0:
+            implied = float(np.arctan(ego.yaw_rate * spec.wheelbase_m / v))
+            delta = delta + cfg.yaw_damping * (delta - implied)
         steer = float(np.clip(delta / spec.max_steer_rad, -1.0, 1.0))
 
         cruise = (cfg.target_speed_kmh if cfg.target_speed_kmh is not None else st.config.target_speed_kmh) / 3.6
@@ -84,6 +90,18 @@ class ExpertAgent:
         v_curve = curve_speed_limit(route, self._curvature, s, spec.length_m / 2.0, cfg.preview_m,
                                     cfg.max_lateral_accel_m_s2, cfg.min_curve_speed_kmh / 3.6, cfg.comfort_decel_m_s2)
         ob = obstacle_limit(route, s, v, spec.length_m, spec.width_m, st.obstacles, cfg)
+        box = heading_box_limit(ego.position, ego.yaw, v, spec.length_m, spec.width_m, st.obstacles, cfg)
+        if box.speed_m_s < ob.speed_m_s or box.required_decel_m_s2 > ob.required_decel_m_s2:
+            ob = box if box.speed_m_s <= ob.speed_m_s else type(ob)(ob.speed_m_s, box.required_decel_m_s2,
+                                                                      ob.distance_m, ob.blocker)
+        gate = junction_gate(route, self._junctions, s + spec.length_m / 2.0, st.obstacles, spec.width_m,
+                             cfg.preview_m) if self._junctions and st.obstacles else np.inf
+        if np.isfinite(gate):
+            room = max(gate - cfg.stop_line_m, 0.0)
+            need = v * v / (2.0 * room) if room > 0.1 else 0.0
+            v_gate = float(np.sqrt(2.0 * cfg.comfort_decel_m_s2 * room))
+            if v_gate < ob.speed_m_s:  # brake up to max_gate_decel_m_s2 to wait outside the junction
+                ob = type(ob)(v_gate, max(ob.required_decel_m_s2, min(need, cfg.max_gate_decel_m_s2)), gate, None)
         target = min(cruise, v_curve, ob.speed_m_s)
         need = ob.required_decel_m_s2 if ob.required_decel_m_s2 > cfg.comfort_decel_m_s2 else 0.0
         throttle, brake = self._speed.control(target, v, st.config.dt, min_decel=need)

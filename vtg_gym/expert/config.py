@@ -12,6 +12,9 @@ class ExpertConfig:
     target_speed_kmh: cruise speed [km/h]; None uses the env's ``DriveConfig.target_speed_kmh`` (40).
     lookahead_min_m, lookahead_gain_s, lookahead_max_m: pure-pursuit look-ahead distance from the rear
         axle, ``clip(min + gain * speed, min, max)`` [m, s, m].
+    yaw_damping: steering correction per radian of difference between the pure-pursuit angle and the
+        angle the measured yaw rate implies (``atan(yaw_rate * wheelbase / speed)``); it damps
+        fishtailing after a perturbation, most of all on the short motorcycle [-].
     max_lateral_accel_m_s2: speed in curves is limited to ``sqrt(a_lat / curvature)`` [m/s^2].
     min_curve_speed_kmh: never plan slower than this for a curve alone [km/h].
     curvature_window_m: curvature is the heading change over this arc length, centred [m].
@@ -21,6 +24,19 @@ class ExpertConfig:
         [1/s] and per m of integrated error [1/s^2].
     integral_limit_m: clamp of the integrated speed error [m s^-1 s].
     stop_gap_m: bumper-to-footprint distance at which the expert stands still behind an obstacle [m].
+    crossing_gap_m: extra stop distance before a vehicle that crosses or turns across the path (heading
+        more than ``crossing_angle_deg`` off the route's): it keeps the ego out of that vehicle's swept
+        turn, where traffic that yields to the ego would wait for it, and both would stand still [m].
+    crossing_angle_deg: see ``crossing_gap_m`` [deg].
+    creep_clearance_m, creep_speed_kmh: a standing vehicle that pokes into the corridor but leaves at
+        least this much room beside the ego's footprint is passed at this speed instead of waited for
+        (traffic that yields to the ego may be waiting for it) [m, km/h].
+    junction_gate: wait before a junction while another vehicle is inside it (see
+        ``vtg_gym.expert.junctions``); stop_line_m: where to wait, before the route's connector [m];
+        max_gate_decel_m_s2: the hardest braking used to stop there [m/s^2].
+    heading_box_s, heading_box_margin_m: a safety box straight ahead along the ego's own heading (not the
+        route), ``max(5 m, speed * heading_box_s)`` long and ``width / 2 + margin`` wide: anything in it
+        is braked for, which covers a perturbation that has pushed the ego off its route [s, m].
     time_gap_s: extra following distance per m/s of the lead vehicle's speed [s].
     corridor_margin_m: an obstacle is in the path when its footprint comes within half the ego width
         plus this margin of the route's centre line [m].
@@ -33,6 +49,7 @@ class ExpertConfig:
     lookahead_min_m: float = 3.0
     lookahead_gain_s: float = 0.45
     lookahead_max_m: float = 9.0
+    yaw_damping: float = 0.7
     max_lateral_accel_m_s2: float = 2.0
     min_curve_speed_kmh: float = 12.0
     curvature_window_m: float = 3.0
@@ -43,6 +60,15 @@ class ExpertConfig:
     integral_limit_m: float = 4.0
     stop_gap_m: float = 4.0
     time_gap_s: float = 1.2
+    crossing_gap_m: float = 6.0
+    creep_clearance_m: float = 0.25
+    creep_speed_kmh: float = 8.0
+    junction_gate: bool = True
+    stop_line_m: float = 1.0
+    max_gate_decel_m_s2: float = 6.0
+    heading_box_s: float = 1.5
+    heading_box_margin_m: float = 0.3
+    crossing_angle_deg: float = 25.0
     corridor_margin_m: float = 0.6
     pedestrian_margin_m: float = 1.0
     prediction_horizon_s: float = 3.0

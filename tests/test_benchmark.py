@@ -1,0 +1,143 @@
+"""The AddNoise benchmark: tasks, seeds, the agent registry, results files, resuming."""
+
+import csv
+import json
+
+import numpy as np
+import pytest
+
+from vtg_gym.agent import agent_spec, available_agents, make_agent, register_agent
+from vtg_gym.benchmark.cli import main
+from vtg_gym.benchmark.metrics import aggregate, format_table, wilson_interval
+from vtg_gym.benchmark.runner import BenchmarkConfig, BenchmarkError, run_benchmark
+from vtg_gym.benchmark.tasks import TASKS, parse_tasks, task_episodes
+from vtg_gym.expert import ExpertAgent
+
+SHORT = (100.0, 150.0)
+
+
+def test_the_six_tasks_of_table_iv():
+    assert {n: (t.vehicle, t.town, t.traffic) for n, t in TASKS.items()} == {
+        "TrainingConditions-Empty": ("car", "Town01", "empty"),
+        "TrainingConditions-Dynamic": ("car", "Town01", "dynamic"),
+        "NewVehicle-Empty": ("motorcycle", "Town01", "empty"),
+        "NewVehicle-Dynamic": ("motorcycle", "Town01", "dynamic"),
+        "NewVehicleTown-Empty": ("motorcycle", "Town02", "empty"),
+        "NewVehicleTown-Dynamic": ("motorcycle", "Town02", "dynamic"),
+    }
+    assert parse_tasks(["empty"]) == ["TrainingConditions-Empty", "NewVehicle-Empty", "NewVehicleTown-Empty"]
+    with pytest.raises(ValueError, match="valid tasks"):
+        parse_tasks(["Training"])
+
+
+def test_episodes_12_per_weather_and_seeds_independent_of_the_rest():
+    eps = task_episodes("NewVehicle-Empty", 60, seed=0)
+    weathers = [e.spec.weather for e in eps]
+    assert all(weathers.count(w) == 12 for w in set(weathers)) and len(set(weathers)) == 5
+    assert [e.spec.seed for e in eps] == [e.spec.seed for e in task_episodes("NewVehicle-Empty", 60, seed=0)]
+    assert len({e.spec.seed for e in eps}) == 60
+    other = task_episodes("TrainingConditions-Empty", 60, seed=0)
+    assert {e.spec.seed for e in eps}.isdisjoint({e.spec.seed for e in other})
+    assert eps[0].spec.seed != task_episodes("NewVehicle-Empty", 60, seed=1)[0].spec.seed
+
+
+def test_wilson_interval_and_aggregate():
+    lo, hi = wilson_interval(60, 60)
+    assert hi == 1.0 and 0.93 < lo < 0.95
+    lo, hi = wilson_interval(30, 60)
+    assert lo == pytest.approx(0.3773, abs=1e-3) and hi == pytest.approx(0.6227, abs=1e-3)
+    rows = [dict(outcome="success", collision="none", route_completion=1.0, time_s=30.0),
+            dict(outcome="collision", collision="static", route_completion=0.5, time_s=12.0),
+            dict(outcome="timeout", collision="none", route_completion=0.7, time_s=80.0)]
+    r = aggregate(rows)
+    assert r["success_rate"] == pytest.approx(1 / 3) and r["episodes"] == 3 and r["timeouts"] == 1
+    assert r["collisions"] == {"static": 1, "vehicle": 0, "pedestrian": 0}
+    assert r["route_completion"] == pytest.approx(2.2 / 3)
+    table = format_table("expert", {"TrainingConditions-Empty": r})
+    assert "Training Conditions" in table and "33.3" in table
+
+
+class ConstantAgent:
+    """Drives straight on, full throttle: crashes or leaves the route."""
+
+    needs_camera = False
+
+    def reset(self, env):
+        pass
+
+    def act(self, obs, info):
+        return np.array([0.0, 1.0, 0.0], np.float32)
+
+
+def make_constant():
+    return ConstantAgent()
+
+
+def test_registry(tmp_path):
+    assert "expert" in available_agents()
+    assert isinstance(make_agent("expert"), ExpertAgent)
+    assert isinstance(make_agent("vtg_gym.expert:ExpertAgent", lookahead_min_m=2.5), ExpertAgent)
+    with pytest.raises(ValueError, match="registered agents are"):
+        make_agent("vtgnet")
+    with pytest.raises(ValueError, match="cannot import"):
+        make_agent("no.such.module:factory")
+    register_agent("constant-test", make_constant, overwrite=True)
+    assert agent_spec("constant-test").endswith(":make_constant")
+    register_agent("lambda-test", lambda: ConstantAgent(), overwrite=True)
+    with pytest.raises(ValueError, match="module-level"):
+        agent_spec("lambda-test")
+    with pytest.raises(ValueError, match="already registered"):
+        register_agent("expert", make_constant)
+    with pytest.raises(TypeError, match="Agent protocol"):
+        register_agent("broken-test", lambda: object(), overwrite=True)
+        make_agent("broken-test")
+
+
+def test_benchmark_run_results_and_resume(tmp_path, capsys):
+    out = tmp_path / "bench"
+    cfg = BenchmarkConfig(agent="expert", tasks=("NewVehicle-Empty",), episodes_per_task=2, route_length_m=SHORT)
+    run = run_benchmark(out, cfg, workers=1, progress=False)
+    res = json.loads((out / "results.json").read_text())
+    cell = res["NewVehicle-Empty"]
+    assert set(cell) >= {"success_rate", "episodes", "ci95", "route_completion", "collisions", "timeouts"}
+    assert cell["episodes"] == 2 and cell["success_rate"] == 1.0 and cell["route_completion"] > 0.95
+    rows = list(csv.DictReader(open(out / "episodes.csv")))
+    assert [r["weather"] for r in rows] == ["clear_day", "foggy_day"] and all(r["outcome"] == "success" for r in rows)
+    assert "New Vehicle" in capsys.readouterr().out
+    again = run_benchmark(out, cfg, workers=1, progress=False)
+    assert again["episodes_run"] == 0 and again["results"] == run["results"]  # never run twice
+    with pytest.raises(BenchmarkError, match="other options"):
+        run_benchmark(out, BenchmarkConfig(agent="vtg_gym.expert:ExpertAgent", tasks=cfg.tasks, episodes_per_task=2,
+                                           route_length_m=SHORT), workers=1, progress=False)
+    # another agent, same seeds: same routes and weathers, different outcomes
+    register_agent("constant-test", make_constant, overwrite=True)
+    bad = run_benchmark(tmp_path / "const", BenchmarkConfig(agent="test_benchmark:make_constant", tasks=cfg.tasks,
+                                                            episodes_per_task=2, route_length_m=SHORT),
+                        workers=1, progress=False)
+    rows_c = list(csv.DictReader(open(tmp_path / "const" / "episodes.csv")))
+    assert [(r["seed"], r["route_length_m"]) for r in rows_c] == [(r["seed"], r["route_length_m"]) for r in rows]
+    assert bad["results"]["NewVehicle-Empty"]["success_rate"] < 1.0
+
+
+def test_cli_errors_and_help(tmp_path, capsys):
+    assert main(["--tasks", "Nope", "--out", str(tmp_path)]) == 2
+    assert "valid tasks" in capsys.readouterr().err
+    assert main(["--agent", "nobody", "--out", str(tmp_path)]) == 2
+    assert "registered agents" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        main(["--help"])
+    text = capsys.readouterr().out
+    for flag in ("--agent", "--tasks", "--episodes-per-task", "--workers", "--seed", "--out"):
+        assert flag in text
+
+
+def test_dynamic_task_with_workers(tmp_path):
+    from vtg_gym.collect.envs import available_traffic
+
+    if "dynamic" not in available_traffic():
+        pytest.skip("dynamic traffic (vtg_gym.traffic.dynamic) is not registered yet")
+    cfg = BenchmarkConfig(agent="expert", tasks=("TrainingConditions-Dynamic",), episodes_per_task=2,
+                          route_length_m=SHORT)
+    run = run_benchmark(tmp_path, cfg, workers=2, progress=False)
+    assert run["results"]["TrainingConditions-Dynamic"]["episodes"] == 2
+    assert run["results"]["TrainingConditions-Dynamic"]["success_rate"] >= 0.5

@@ -1,0 +1,5 @@
+import sys
+
+from vtg_gym.benchmark.cli import main
+
+sys.exit(main())

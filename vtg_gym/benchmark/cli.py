@@ -1,0 +1,101 @@
+"""The command line of ``python -m vtg_gym.benchmark``."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import signal
+import sys
+import time
+
+from vtg_gym.benchmark.tasks import TASK_ALIASES, TASKS, parse_tasks
+
+
+def positive_int(text: str) -> int:
+    v = int(text)
+    if v < 1:
+        raise argparse.ArgumentTypeError(f"must be >= 1, got {v}")
+    return v
+
+
+def build_parser() -> argparse.ArgumentParser:
+    from vtg_gym.agent import available_agents
+
+    p = argparse.ArgumentParser(
+        prog="python -m vtg_gym.benchmark",
+        description="Run the AddNoise closed-loop benchmark (paper Table IV): steering noise every 5 s lasting "
+                    "0.2-1.0 s; success = goal within 2 m before the time limit (route at 15 km/h + 20 s) with no "
+                    "collision. Reruns into the same --out skip finished episodes.",
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    p.add_argument("--agent", default="expert", metavar="NAME",
+                   help=f"registered agent {available_agents()} or 'package.module:factory'")
+    p.add_argument("--agent-kwargs", default="{}", metavar="JSON",
+                   help="keyword arguments for the agent's factory, as a JSON object (e.g. a checkpoint path)")
+    p.add_argument("--tasks", nargs="+", default=["all"], metavar="TASK",
+                   help=f"tasks {list(TASKS)}, or {sorted(TASK_ALIASES)}; dynamic tasks need vtg_gym.traffic.dynamic")
+    p.add_argument("--episodes-per-task", type=positive_int, default=60, metavar="N",
+                   help="episodes per task, split evenly over the five weathers (paper: 60 = 12 per weather)")
+    p.add_argument("--workers", type=positive_int, default=os.cpu_count() or 1, metavar="N",
+                   help="worker processes, one env each (1 runs in this process)")
+    p.add_argument("--seed", type=int, default=0, metavar="S",
+                   help="fixes every episode's route, traffic and noise, identically for every agent")
+    p.add_argument("--out", default=None, metavar="DIR", help="output directory (default: runs/benchmark/<agent>)")
+    p.add_argument("--noise-period", type=float, default=5.0, metavar="S", help="seconds between steering perturbations")
+    p.add_argument("--no-noise", action="store_true", help="disable AddNoise (a noise-free sanity run)")
+    p.add_argument("--route-length", type=float, nargs=2, default=None, metavar=("MIN", "MAX"),
+                   help="route length range in metres (default: the env's 200 500)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    return p
+
+
+def _raise_interrupt(signum, frame):
+    raise KeyboardInterrupt
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    from vtg_gym.agent import agent_spec
+    from vtg_gym.benchmark.runner import BenchmarkConfig, BenchmarkError, run_benchmark
+    from vtg_gym.collect.envs import available_traffic
+
+    try:
+        kwargs = json.loads(args.agent_kwargs)
+        if not isinstance(kwargs, dict):
+            raise ValueError(f"--agent-kwargs must be a JSON object, got {args.agent_kwargs!r}")
+        names = [x for v in args.tasks for x in v.split(",") if x]
+        tasks = parse_tasks(names)
+        kinds = available_traffic()
+        unavailable = [t for t in tasks if TASKS[t].traffic not in kinds]
+        if unavailable and names == ["all"]:
+            print(f"warning: skipping {unavailable}: traffic 'dynamic' is not available in this install "
+                  f"(vtg_gym.traffic.dynamic is missing; available: {kinds})", file=sys.stderr)
+            tasks = [t for t in tasks if t not in unavailable]
+        elif unavailable:
+            raise ValueError(f"--tasks {unavailable} need traffic 'dynamic', which this install lacks "
+                             f"(available traffic kinds: {kinds})")
+        if args.noise_period <= 1.0:
+            raise ValueError(f"--noise-period must exceed the longest perturbation (1.0 s), got {args.noise_period}")
+        if args.route_length and not 0 < args.route_length[0] <= args.route_length[1]:
+            raise ValueError(f"--route-length: need 0 < MIN <= MAX, got {args.route_length}")
+        agent_spec(args.agent)
+    except ValueError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    cfg = BenchmarkConfig(agent=args.agent, agent_kwargs=kwargs, tasks=tuple(tasks),
+                          episodes_per_task=args.episodes_per_task, seed=args.seed,
+                          noise_period_s=args.noise_period, noise_enabled=not args.no_noise,
+                          route_length_m=tuple(args.route_length) if args.route_length else None)
+    out = args.out or os.path.join("runs", "benchmark", args.agent.replace(":", "_").replace("/", "_"))
+    signal.signal(signal.SIGTERM, _raise_interrupt)
+    signal.signal(signal.SIGINT, signal.default_int_handler)  # even when started in the background (SIG_IGN)
+    t0 = time.perf_counter()
+    try:
+        run = run_benchmark(out, cfg, workers=args.workers, progress=not args.quiet)
+    except BenchmarkError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        return 130
+    print(json.dumps({"wall_s": round(time.perf_counter() - t0, 1), "episodes_run": run["episodes_run"]}))
+    return 0

@@ -1,0 +1,207 @@
+"""Running the benchmark: one job per episode, results written atomically, aggregated at the end.
+
+Layout of ``--out``::
+
+    OUT/benchmark.json                   the run's options (agent, seed, episodes, noise...)
+    OUT/episodes/<task>/ep_0007.json     one finished episode (written atomically)
+    OUT/results.json                     per-task aggregates (see ``metrics.aggregate``)
+    OUT/episodes.csv                     one row per finished episode
+
+A rerun with the same options skips every episode whose file exists: a finished episode is never
+run twice. A rerun with other options into the same directory is refused.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+import sys
+import time
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+from vtg_gym.agent import Agent, agent_spec, make_agent
+from vtg_gym.benchmark.metrics import aggregate, format_table
+from vtg_gym.benchmark.tasks import TASKS, BenchmarkEpisode, task_episodes
+from vtg_gym.collect.envs import EnvCache, require_traffic
+from vtg_gym.collect.pool import run_jobs
+from vtg_gym.wrappers.add_noise import NoiseConfig
+
+JOB = "vtg_gym.benchmark.runner:run_episode"
+#: Env options a task fixes; an agent's ``env_options`` may not change them.
+TASK_KEYS = ("town", "vehicle", "traffic", "weather", "route_length_m")
+CSV_FIELDS = ("task", "index", "seed", "town", "vehicle", "traffic", "weather", "outcome", "success", "collision",
+              "route_completion", "route_length_m", "distance_to_goal_m", "time_s", "time_limit_s", "steps",
+              "noise_events", "wall_s")
+
+
+class BenchmarkError(RuntimeError):
+    """The run cannot start (e.g. the output directory holds another run)."""
+
+
+@dataclass(frozen=True)
+class BenchmarkConfig:
+    """Options of a benchmark run.
+
+    agent: registered name or ``module:factory``; agent_kwargs: passed to its factory.
+    tasks: task names (Table IV order). episodes_per_task: 60 in the paper (12 per weather).
+    seed: fixes every episode's route, traffic and noise, the same for every agent.
+    noise_period_s: AddNoise period [s] (5 in the benchmark); noise_enabled: False for a noise-free check.
+    route_length_m: (min, max) route length [m]; None keeps the env's default (200..500).
+    """
+
+    agent: str = "expert"
+    agent_kwargs: dict = field(default_factory=dict)
+    tasks: tuple[str, ...] = tuple(TASKS)
+    episodes_per_task: int = 60
+    seed: int = 0
+    noise_period_s: float = 5.0
+    noise_enabled: bool = True
+    route_length_m: tuple[float, float] | None = None
+
+    def to_json(self) -> dict:
+        d = asdict(self)
+        d["tasks"] = list(self.tasks)
+        d["route_length_m"] = list(self.route_length_m) if self.route_length_m else None
+        return d
+
+    def identity(self) -> dict:
+        """What must match for a rerun to reuse finished episodes (the task list may grow)."""
+        d = self.to_json()
+        d.pop("tasks")
+        return d
+
+    @property
+    def noise(self) -> NoiseConfig:
+        return NoiseConfig.benchmark(period_s=self.noise_period_s, enabled=self.noise_enabled)
+
+
+@dataclass
+class _State:
+    envs: EnvCache
+    agent: Agent
+
+    def close(self) -> None:
+        self.envs.close()
+
+
+def episode_file(out: Path, ep: BenchmarkEpisode) -> Path:
+    return out / "episodes" / ep.task / f"ep_{ep.spec.index:04d}.json"
+
+
+def _atomic_json(path: Path, doc: Any) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    with open(tmp, "w") as f:
+        json.dump(doc, f, indent=1, sort_keys=True)
+        f.flush()
+        os.fsync(f.fileno())
+    os.replace(tmp, path)
+
+
+def run_episode(ep: BenchmarkEpisode, setup: tuple[str, BenchmarkConfig, str], state: _State | None):
+    """Pool job: drive one benchmark episode and write its result file."""
+    out, cfg, spec_str = setup
+    if state is None:
+        state = _State(EnvCache(), make_agent(spec_str, **cfg.agent_kwargs))
+    agent, s = state.agent, ep.spec
+    options = {k: v for k, v in dict(getattr(agent, "env_options", None) or {}).items() if k not in TASK_KEYS}
+    options.setdefault("camera_enabled", bool(agent.needs_camera))
+    if cfg.route_length_m:
+        options["route_length_m"] = tuple(cfg.route_length_m)
+    env = state.envs.get(cfg.noise, town=s.town, vehicle=s.vehicle, traffic=s.traffic, weather=s.weather, **options)
+    t0 = time.perf_counter()
+    obs, info = env.reset(seed=s.seed)
+    agent.reset(env)
+    steps = 0
+    while True:
+        obs, _, terminated, truncated, info = env.step(agent.act(obs, info))
+        steps += 1
+        if terminated or truncated:
+            break
+    row = {"task": ep.task, "index": s.index, "seed": s.seed, "town": s.town, "vehicle": s.vehicle,
+           "traffic": s.traffic, "weather": info["weather"], "outcome": info["outcome"],
+           "success": info["outcome"] == "success", "collision": info["collision"],
+           "route_completion": float(info["route_completion"]), "route_length_m": float(info["route_length_m"]),
+           "distance_to_goal_m": float(info["distance_to_goal_m"]), "time_s": float(info["time_s"]),
+           "time_limit_s": float(info["time_limit_s"]), "steps": steps, "noise_events": int(info["noise_events"]),
+           "wall_s": time.perf_counter() - t0, "agent": cfg.agent}
+    _atomic_json(episode_file(Path(out), ep), row)
+    return row, state
+
+
+def _load_rows(out: Path, episodes: list[BenchmarkEpisode]) -> dict[str, dict]:
+    rows = {}
+    for ep in episodes:
+        path = episode_file(out, ep)
+        if path.is_file():
+            try:
+                rows[ep.key] = json.loads(path.read_text())
+            except json.JSONDecodeError:
+                path.unlink()  # cannot happen with atomic writes; rerun it rather than trust it
+    return rows
+
+
+def run_benchmark(out: str | Path, cfg: BenchmarkConfig, workers: int = 1, progress: bool = True) -> dict[str, Any]:
+    """Run every missing episode of ``cfg`` into ``out``; write and return the per-task results."""
+    out = Path(out)
+    spec_str = agent_spec(cfg.agent)
+    for name in cfg.tasks:
+        require_traffic(TASKS[name].traffic)
+    out.mkdir(parents=True, exist_ok=True)
+    meta_path = out / "benchmark.json"
+    if meta_path.is_file():
+        old = json.loads(meta_path.read_text())
+        old_id = {k: v for k, v in old.items() if k != "tasks"}
+        if old_id != cfg.identity():
+            diff = {k: (old_id.get(k), v) for k, v in cfg.identity().items() if old_id.get(k) != v}
+            raise BenchmarkError(f"{out} holds a benchmark run with other options; differences (old, new): {diff}. "
+                                 "Choose another --out")
+    _atomic_json(meta_path, cfg.to_json())
+    for tmp in out.glob("episodes/*/.ep_*.tmp"):
+        tmp.unlink(missing_ok=True)
+    episodes = [ep for name in cfg.tasks for ep in task_episodes(name, cfg.episodes_per_task, cfg.seed)]
+    rows = _load_rows(out, episodes)
+    todo = [ep for ep in episodes if ep.key not in rows]
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=len(episodes), initial=len(rows), unit="ep", desc=f"benchmark {cfg.agent}",
+                   dynamic_ncols=True, file=sys.stderr)
+    t0 = time.perf_counter()
+    interrupted = False
+    try:
+        for ep, row in run_jobs(JOB, todo, (str(out), cfg, spec_str), workers):
+            rows[ep.key] = row
+            if bar is not None:
+                bar.update(1)
+                bar.set_postfix(task=ep.task, last=row["outcome"])
+    except KeyboardInterrupt:
+        interrupted = True
+    finally:
+        if bar is not None:
+            bar.close()
+    wall = time.perf_counter() - t0
+    results = {}
+    for name in cfg.tasks:
+        task_rows = [rows[ep.key] for ep in episodes if ep.task == name and ep.key in rows]
+        if task_rows:
+            results[name] = aggregate(task_rows)
+    _atomic_json(out / "results.json", results)
+    with open(out / ".episodes.csv.tmp", "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=CSV_FIELDS, extrasaction="ignore")
+        w.writeheader()
+        for ep in episodes:
+            if ep.key in rows:
+                w.writerow(rows[ep.key])
+    os.replace(out / ".episodes.csv.tmp", out / "episodes.csv")
+    print(format_table(cfg.agent, results))
+    print(f"this run: {len(todo) if not interrupted else '<' + str(len(todo))} episodes in {wall:.1f} s "
+          f"with {workers} worker(s); {len(rows)}/{len(episodes)} episodes done; results in {out / 'results.json'}")
+    if interrupted:
+        print("interrupted: finished episodes are kept; rerun the same command to finish", file=sys.stderr)
+        raise KeyboardInterrupt
+    return {"results": results, "wall_s": wall, "episodes_run": len(todo)}

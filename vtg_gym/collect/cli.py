@@ -1,0 +1,167 @@
+"""The command line of ``python -m vtg_gym.collect``."""
+
+from __future__ import annotations
+
+import argparse
+import fcntl
+import json
+import os
+import signal
+import sys
+import time
+from pathlib import Path
+
+from vtg_gym.collect.plan import CollectConfig
+
+DEFAULT_OUT = "data/vtg_driving"
+
+
+def split_names(values: list[str] | None) -> list[str]:
+    """``["a,b", "c"]`` -> ``["a", "b", "c"]``."""
+    out: list[str] = []
+    for v in values or []:
+        out += [x for x in v.split(",") if x]
+    return out
+
+
+def pick(values: list[str], valid: list[str], what: str, flag: str) -> tuple[str, ...]:
+    """Validate names (or ``all``) against ``valid``; raise ValueError naming the valid choices."""
+    if values == ["all"]:
+        return tuple(valid)
+    bad = [v for v in values if v not in valid]
+    if bad or not values:
+        raise ValueError(f"{flag}: unknown {what} {bad or values}; valid choices are {valid} or 'all'")
+    return tuple(dict.fromkeys(values))
+
+
+def parse_resolution(text: str) -> tuple[int, int]:
+    try:
+        h, w = (int(x) for x in text.lower().split("x"))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"resolution must look like HxW, e.g. 88x200, got {text!r}") from None
+    if not (16 <= h <= 1024 and 16 <= w <= 1024):
+        raise argparse.ArgumentTypeError(f"resolution {h}x{w} is outside 16..1024 px per side")
+    return h, w
+
+
+def positive_int(text: str) -> int:
+    v = int(text)
+    if v < 1:
+        raise argparse.ArgumentTypeError(f"must be >= 1, got {v}")
+    return v
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog="python -m vtg_gym.collect",
+        description="Record the privileged expert driving random routes, with AddNoise steering perturbations, "
+                    "into an episode store (one atomic .npz per episode). The defaults make a small dataset: "
+                    "Town01, car, dynamic traffic, all five weathers, 2 episodes per weather, noise on.",
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    p.add_argument("--out", default=DEFAULT_OUT, metavar="DIR", help="dataset directory to write")
+    p.add_argument("--episodes-per-weather", type=positive_int, default=2, metavar="N",
+                   help="episodes per (town, vehicle, traffic, weather) combination")
+    p.add_argument("--towns", nargs="+", default=["Town01"], metavar="TOWN",
+                   help="towns to drive in (space- or comma-separated), or 'all'")
+    p.add_argument("--vehicles", nargs="+", default=["car"], metavar="VEHICLE",
+                   help="vehicles to drive: car, motorcycle, or 'all'")
+    p.add_argument("--traffic", nargs="+", default=["dynamic"], metavar="KIND",
+                   help="traffic kinds: empty, dynamic, or 'all'")
+    p.add_argument("--weathers", nargs="+", default=["all"], metavar="WEATHER",
+                   help="weather presets (clear_day clear_sunset foggy_day rainy_day rainy_sunset), or 'all'")
+    p.add_argument("--noise", action=argparse.BooleanOptionalAction, default=True,
+                   help="add AddNoise steering perturbations (the label stays the expert's un-noised action)")
+    p.add_argument("--noise-period", type=float, default=6.0, metavar="S",
+                   help="seconds between perturbations (each lasts 0.2-1.0 s)")
+    p.add_argument("--resolution", type=parse_resolution, default=(88, 200), metavar="HxW",
+                   help="camera image height x width in pixels")
+    p.add_argument("--route-length", type=float, nargs=2, default=(200.0, 500.0), metavar=("MIN", "MAX"),
+                   help="random route length range in metres")
+    p.add_argument("--workers", type=positive_int, default=os.cpu_count() or 1, metavar="N",
+                   help="worker processes, one env each (1 runs in this process)")
+    p.add_argument("--seed", type=int, default=0, metavar="S",
+                   help="run seed: the same seed and options give the same dataset")
+    p.add_argument("--resume", action="store_true",
+                   help="continue an interrupted run in --out (same options): record only the missing episodes")
+    p.add_argument("--minari-id", default=None, metavar="ID",
+                   help="also export the finished dataset to Minari under this dataset id (e.g. vtg/driving-v0)")
+    p.add_argument("--minari-dir", default=None, metavar="DIR",
+                   help="Minari datasets directory for --minari-id (default: $MINARI_DATASETS_PATH or ~/.minari/datasets)")
+    p.add_argument("--agent", default="expert", metavar="NAME",
+                   help="registered agent (or 'module:factory') that drives; it must be privileged or see the camera")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    return p
+
+
+def config_from_args(args: argparse.Namespace) -> CollectConfig:
+    from vtg_gym.collect.envs import available_traffic
+    from vtg_gym.town.spec import available_towns
+    from vtg_gym.vehicles.spec import VEHICLES
+    from vtg_gym.weather.presets import WEATHERS
+
+    lo, hi = args.route_length
+    if not 0 < lo <= hi:
+        raise ValueError(f"--route-length: need 0 < MIN <= MAX, got {lo} {hi}")
+    if args.noise_period <= 1.0:
+        raise ValueError(f"--noise-period must exceed the longest perturbation (1.0 s), got {args.noise_period}")
+    traffic = split_names(args.traffic)
+    kinds = available_traffic()
+    if traffic != ["all"]:
+        missing = [t for t in traffic if t not in kinds and t in ("dynamic",)]
+        if missing:
+            raise ValueError(f"--traffic: {missing} is not available in this install (vtg_gym.traffic.dynamic "
+                             f"is missing); available traffic kinds are {kinds}: pass --traffic empty")
+    return CollectConfig(
+        towns=pick(split_names(args.towns), available_towns(), "town", "--towns"),
+        vehicles=pick(split_names(args.vehicles), sorted(VEHICLES), "vehicle", "--vehicles"),
+        traffic=pick(traffic, kinds, "traffic kind", "--traffic"),
+        weathers=pick(split_names(args.weathers), list(WEATHERS), "weather", "--weathers"),
+        episodes_per_weather=args.episodes_per_weather, noise=args.noise, noise_period_s=args.noise_period,
+        resolution=tuple(args.resolution), route_length_m=(float(lo), float(hi)), seed=args.seed, agent=args.agent)
+
+
+def _raise_interrupt(signum, frame):
+    raise KeyboardInterrupt
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        cfg = config_from_args(args)
+        from vtg_gym.agent import agent_spec
+
+        agent_spec(cfg.agent)
+    except ValueError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    from vtg_gym.collect.run import CollectError, collect
+
+    signal.signal(signal.SIGTERM, _raise_interrupt)
+    signal.signal(signal.SIGINT, signal.default_int_handler)  # even when started in the background (SIG_IGN)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    lock = open(out / ".collect.lock", "w")
+    try:
+        fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except BlockingIOError:
+        print(f"error: another collector is writing {out}", file=sys.stderr)
+        return 2
+    try:
+        result = collect(out, cfg, workers=args.workers, resume=args.resume, progress=not args.quiet)
+    except CollectError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    finally:
+        lock.close()
+    if result.interrupted:
+        return 130
+    if args.minari_id:
+        from vtg_gym.dataset.minari_export import export_to_minari
+
+        t0 = time.perf_counter()
+        ds = export_to_minari(out, args.minari_id, datasets_dir=args.minari_dir)
+        print(f"exported {ds.total_episodes} episodes / {ds.total_steps} steps to Minari dataset "
+              f"{args.minari_id!r} in {time.perf_counter() - t0:.1f} s")
+    print(json.dumps({"frames_per_s": round(result.frames_per_s, 2), "episodes_this_run": result.episodes_run,
+                      "frames_this_run": result.frames_run, "wall_s": round(result.wall_s, 2)}))
+    return 0

@@ -1,0 +1,172 @@
+"""A small process pool for episodes: one env (one PyBullet client) per worker, results as they finish.
+
+``run_jobs(job, tasks, setup, workers)`` yields ``(task, result)`` for every task, running
+``job(task, setup, state) -> (result, state)`` in ``workers`` processes started with the ``spawn``
+context (no forked PyBullet clients; ``OMP_NUM_THREADS=1`` in each). ``state`` is the worker's own
+cache (e.g. its env), kept between tasks. The job writes its own output atomically, so:
+
+* Ctrl-C (SIGINT) in the parent stops the workers and loses only the tasks in progress;
+* a worker that dies (e.g. SIGKILL) has its task handed to a fresh worker;
+* workers die with the parent (Linux ``PR_SET_PDEATHSIG``, plus a parent-pid check), so a killed
+  collector leaves no orphan writing into its directory.
+
+With ``workers=1`` the jobs run in this process (no pool), with the same results.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import importlib
+import multiprocessing as mp
+import os
+import queue
+import signal
+import sys
+import traceback
+from collections import deque
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+from typing import Any
+
+Job = Callable[[Any, Any, Any], tuple[Any, Any]]
+
+
+class WorkerError(RuntimeError):
+    """A job raised in a worker; the message holds the worker's traceback."""
+
+
+def import_job(spec: str) -> Job:
+    module, _, attr = spec.partition(":")
+    return getattr(importlib.import_module(module), attr)
+
+
+def _die_with_parent() -> None:
+    if sys.platform.startswith("linux"):
+        try:
+            libc = ctypes.CDLL("libc.so.6", use_errno=True)
+            libc.prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG
+        except OSError:
+            pass
+
+
+def _worker_main(wid: int, job_spec: str, setup: Any, inbox, outbox, parent_pid: int) -> None:
+    _die_with_parent()
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent decides what Ctrl-C means
+    job = import_job(job_spec)
+    state = None
+    while True:
+        try:
+            item = inbox.get(timeout=2.0)
+        except queue.Empty:
+            if os.getppid() != parent_pid:
+                return
+            continue
+        if item is None:
+            break
+        key, task = item
+        try:
+            result, state = job(task, setup, state)
+            outbox.put(("done", wid, key, result))
+        except Exception:  # reported to the parent, which stops the run
+            outbox.put(("error", wid, key, traceback.format_exc()))
+    if state is not None and hasattr(state, "close"):
+        state.close()
+
+
+@contextmanager
+def _single_threaded_children():
+    old = {k: os.environ.get(k) for k in ("OMP_NUM_THREADS", "MKL_NUM_THREADS")}
+    os.environ.update(OMP_NUM_THREADS="1", MKL_NUM_THREADS="1")
+    try:
+        yield
+    finally:
+        for k, v in old.items():
+            if v is None:
+                os.environ.pop(k, None)
+            else:
+                os.environ[k] = v
+
+
+def run_jobs(job_spec: str, tasks: list[Any], setup: Any, workers: int, max_restarts: int | None = None
+             ) -> Iterator[tuple[Any, Any]]:
+    """Run ``job_spec`` ("module:function") on every task; yield ``(task, result)`` as each finishes."""
+    if workers < 1:
+        raise ValueError(f"workers must be >= 1, got {workers}")
+    if workers == 1 or len(tasks) <= 1:
+        job, state = import_job(job_spec), None
+        try:
+            for task in tasks:
+                result, state = job(task, setup, state)
+                yield task, result
+        finally:
+            if state is not None and hasattr(state, "close"):
+                state.close()
+        return
+    yield from _run_pool(job_spec, tasks, setup, min(workers, len(tasks)),
+                         3 * workers if max_restarts is None else max_restarts)
+
+
+def _run_pool(job_spec: str, tasks: list[Any], setup: Any, workers: int, max_restarts: int):
+    ctx = mp.get_context("spawn")
+    outbox = ctx.Queue()
+    pending = deque(enumerate(tasks))
+    procs: dict[int, Any] = {}
+    inboxes: dict[int, Any] = {}
+    busy: dict[int, tuple[int, Any]] = {}
+    restarts = 0
+    next_wid = 0
+
+    def start_worker() -> int:
+        nonlocal next_wid
+        wid, next_wid = next_wid, next_wid + 1
+        inboxes[wid] = ctx.Queue()
+        with _single_threaded_children():
+            procs[wid] = ctx.Process(target=_worker_main, args=(wid, job_spec, setup, inboxes[wid], outbox, os.getpid()),
+                                     daemon=True, name=f"vtg-worker-{wid}")
+            procs[wid].start()
+        return wid
+
+    def feed(wid: int) -> None:
+        if pending:
+            key, task = pending.popleft()
+            busy[wid] = (key, task)
+            inboxes[wid].put((key, task))
+
+    try:
+        for _ in range(workers):
+            feed(start_worker())
+        while busy:
+            try:
+                kind, wid, key, payload = outbox.get(timeout=1.0)
+            except queue.Empty:
+                for wid in list(busy):
+                    if not procs[wid].is_alive():  # killed mid-task: hand its task to a new worker
+                        code = procs[wid].exitcode
+                        pending.appendleft(busy.pop(wid))
+                        procs.pop(wid)
+                        restarts += 1
+                        if restarts > max_restarts:
+                            raise WorkerError(f"workers died {restarts} times (last exit code {code}); giving up")
+                        print(f"[vtg_gym] worker {wid} died (exit code {code}); its episode is rerun by a new worker",
+                              file=sys.stderr)
+                        feed(start_worker())
+                continue
+            if kind == "error":
+                raise WorkerError(f"task {tasks[key]!r} failed in worker {wid}:\n{payload}")
+            _, task = busy.pop(wid)
+            feed(wid)
+            yield task, payload
+    finally:
+        for wid, proc in procs.items():
+            if proc.is_alive():
+                try:
+                    inboxes[wid].put(None)
+                except (OSError, ValueError):
+                    pass
+        for wid, proc in procs.items():
+            if wid in busy:
+                proc.terminate()  # interrupted: its episode in progress is lost, nothing else
+            proc.join(timeout=5.0)
+            if proc.is_alive():
+                proc.kill()
+                proc.join(timeout=2.0)

@@ -1,0 +1,94 @@
+"""``collect(out, config, workers)``: record the missing episodes of a run and summarise the dataset."""
+
+from __future__ import annotations
+
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+from vtg_gym.collect.plan import CollectConfig
+from vtg_gym.collect.pool import run_jobs
+from vtg_gym.collect.summary import format_summary, summarize
+from vtg_gym.dataset.store import create, episode_ids, read_attrs, read_meta, remove_stale_temporaries
+
+JOB = "vtg_gym.collect.episode:record_episode"
+
+
+class CollectError(RuntimeError):
+    """A run cannot start: e.g. the directory holds another run's data."""
+
+
+@dataclass
+class CollectResult:
+    episodes_total: int
+    episodes_run: int
+    frames_run: int
+    wall_s: float
+    interrupted: bool
+    summary: dict
+
+    @property
+    def frames_per_s(self) -> float:
+        return self.frames_run / self.wall_s if self.wall_s > 0 else 0.0
+
+
+def _check_resume(out: Path, cfg: CollectConfig, resume: bool) -> None:
+    meta = read_meta(out)
+    done = episode_ids(out)
+    if meta is None:
+        if done:
+            raise CollectError(f"{out} holds episodes but no dataset.json: not a collector's directory")
+        return
+    if done and not resume:
+        raise CollectError(f"{out} already holds {len(done)} episodes; pass --resume to continue that run, "
+                           "or choose another --out")
+    old = meta.get("collect")
+    if old is not None and old != cfg.to_json():
+        diff = {k: (old.get(k), v) for k, v in cfg.to_json().items() if old.get(k) != v}
+        raise CollectError(f"{out} was collected with other options; differences (old, new): {diff}. "
+                           "Resume with the same options or choose another --out")
+
+
+def collect(out: str | Path, cfg: CollectConfig, workers: int = 1, resume: bool = False,
+            progress: bool = True) -> CollectResult:
+    """Record every episode of ``cfg`` that ``out`` lacks, with ``workers`` processes."""
+    out = Path(out)
+    _check_resume(out, cfg, resume)
+    create(out, {"collect": cfg.to_json(), "writer": "vtg_gym.collect"})
+    remove_stale_temporaries(out)
+    plan = cfg.episodes()
+    done = set(episode_ids(out))
+    unknown = sorted(done - {s.episode_id for s in plan})
+    if unknown:
+        raise CollectError(f"{out} holds episodes {unknown[:5]}... that this run's plan does not have")
+    todo = [s for s in plan if s.episode_id not in done]
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=len(plan), initial=len(done), unit="ep", desc="collect", dynamic_ncols=True, file=sys.stderr)
+    frames, ran, interrupted = 0, 0, False
+    t0 = time.perf_counter()
+    try:
+        for spec, attrs in run_jobs(JOB, todo, (str(out), cfg), workers):
+            ran += 1
+            frames += int(attrs["steps"])
+            if bar is not None:
+                bar.update(1)
+                bar.set_postfix(frames_s=f"{frames / (time.perf_counter() - t0):.0f}", last=attrs["outcome"])
+    except KeyboardInterrupt:
+        interrupted = True
+    finally:
+        if bar is not None:
+            bar.close()
+    wall = time.perf_counter() - t0
+    total_ids = episode_ids(out)
+    summary = summarize([read_attrs(out, i) for i in total_ids])
+    print(format_summary(summary))
+    print(f"this run: {ran} episodes, {frames} frames in {wall:.1f} s = {frames / wall if wall else 0:.1f} frames/s "
+          f"with {workers} worker(s); dataset: {len(total_ids)}/{len(plan)} episodes in {out}")
+    if interrupted:
+        print(f"interrupted: finished episodes are kept; continue with --resume "
+              f"({len(plan) - len(total_ids)} to go)", file=sys.stderr)
+    return CollectResult(len(total_ids), ran, frames, wall, interrupted, summary)

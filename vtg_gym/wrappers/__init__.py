@@ -1,0 +1,5 @@
+"""Gymnasium wrappers of the driving env: AddNoise steering perturbations and History frame stacks."""
+
+from vtg_gym.wrappers.add_noise import AddNoise, NoiseConfig, NoiseEvent
+
+__all__ = ["AddNoise", "NoiseConfig", "NoiseEvent"]
