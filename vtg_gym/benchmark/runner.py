@@ -111,9 +111,10 @@ def run_episode(ep: BenchmarkEpisode, setup: tuple[str, BenchmarkConfig, str], s
     options.setdefault("camera_enabled", bool(agent.needs_camera))
     if cfg.route_length_m:
         options["route_length_m"] = tuple(cfg.route_length_m)
-    env = state.envs.get(cfg.noise, town=s.town, vehicle=s.vehicle, traffic=s.traffic, weather=s.weather, **options)
+    # The weather is chosen per reset, so one env serves every weather of a task.
+    env = state.envs.get(cfg.noise, town=s.town, vehicle=s.vehicle, traffic=s.traffic, **options)
     t0 = time.perf_counter()
-    obs, info = env.reset(seed=s.seed)
+    obs, info = env.reset(seed=s.seed, options={"weather": s.weather})
     agent.reset(env)
     steps = 0
     while True:

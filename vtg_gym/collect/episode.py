@@ -35,9 +35,11 @@ class WorkerState:
         self.envs.close()
 
 
-def drive(env, agent: Agent, seed: int, record_images: bool = True) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray], dict[str, Any]]:
-    """Run one episode from ``env.reset(seed=seed)``; return (steps, final observation, last info)."""
-    obs, info = env.reset(seed=seed)
+def drive(env, agent: Agent, seed: int, record_images: bool = True, weather: str | None = None
+          ) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray], dict[str, Any]]:
+    """Run one episode from ``env.reset(seed=seed)`` (in ``weather`` if given); return (steps, final
+    observation, last info)."""
+    obs, info = env.reset(seed=seed, options={"weather": weather} if weather else None)
     agent.reset(env)
     rows: dict[str, list] = {k: [] for k in ("image", "position", "yaw", "speed", "command", "action", "expert_action",
                                              "noise", "collision", "lane_offset", "heading_error",
@@ -75,11 +77,12 @@ def record_episode(spec: EpisodeSpec, setup: tuple[str, CollectConfig], state: W
     if state is None:
         state = WorkerState(EnvCache(), make_agent(cfg.agent))
     h, w = cfg.resolution
+    # The weather is chosen per reset, so one env serves every weather of a town/vehicle/traffic.
     env = state.envs.get(cfg.noise_config, town=spec.town, vehicle=spec.vehicle, traffic=spec.traffic,
-                         weather=spec.weather, camera={"height": h, "width": w},
-                         route_length_m=tuple(cfg.route_length_m), camera_enabled=True)
+                         camera={"height": h, "width": w}, route_length_m=tuple(cfg.route_length_m),
+                         camera_enabled=True)
     t0 = time.perf_counter()
-    steps, final, info = drive(env, state.agent, spec.seed)
+    steps, final, info = drive(env, state.agent, spec.seed, weather=spec.weather)
     pos = steps["position"][:, :2]
     distance = float(np.linalg.norm(np.diff(np.concatenate([pos, final["position"][None, :2]]), axis=0), axis=1).sum())
     base = env.unwrapped
