@@ -134,11 +134,17 @@ def main(argv: list[str] | None = None) -> int:
         print(f"error: {doc['model']['name']} is not a trajectory model; open-loop metrics do not apply",
               file=sys.stderr)
         return 2
+    from vtg_gym.dataset import DatasetError
+
     train_cfg = doc.get("train", {}).get("config", {})
     mc = doc["model"]["config"]
-    data = OfflineData(cfg.data, (mc["input_height"], mc["input_width"]), train_cfg.get("split", (0.7, 0.1, 0.2)),
-                       train_cfg.get("seed", 0), frame_splits=())
-    pred = predict(model, data, cfg.split, doc["model"]["name"])
+    try:
+        data = OfflineData(cfg.data, (mc["input_height"], mc["input_width"]),
+                           train_cfg.get("split", (0.7, 0.1, 0.2)), train_cfg.get("seed", 0), frame_splits=())
+        pred = predict(model, data, cfg.split, doc["model"]["name"])
+    except (DatasetError, ValueError) as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
     out = Path(cfg.out)
     out.mkdir(parents=True, exist_ok=True)
     pred.save(out / "predictions.npz")

@@ -41,7 +41,8 @@ def make_clips(episodes: Sequence[EpisodeData], mask: Callable[[EpisodeData], np
     """Cut every episode's samples (``mask(ep)`` [T] bool) into clips of at most ``clip_len`` samples.
 
     Samples are grouped by command and by step modulo ``sample_stride``; a clip never bridges a gap.
-    With ``rng`` the first clip of each run has a random length, so clip boundaries move per epoch.
+    A run of R samples becomes ceil(R / clip_len) clips of near-equal length (the fewest clips, so the
+    fewest frames); with ``rng`` the longer clips are placed at random, so boundaries move per epoch.
     """
     if clip_len < 1 or sample_stride < 1:
         raise ValueError(f"clip_len and sample_stride must be >= 1, got {clip_len}, {sample_stride}")
@@ -55,17 +56,20 @@ def make_clips(episodes: Sequence[EpisodeData], mask: Callable[[EpisodeData], np
                 if run.size == 0:
                     continue
                 for piece in np.split(run, np.flatnonzero(np.diff(run) != sample_stride) + 1):
-                    first = int(rng.integers(1, clip_len + 1)) if rng is not None else clip_len
-                    cuts = list(range(first, len(piece), clip_len))
-                    clips += [Clip(ep.index, c, part) for part in np.split(piece, cuts) if part.size]
+                    n = -(-len(piece) // clip_len)
+                    sizes = np.full(n, len(piece) // n)
+                    sizes[: len(piece) - sizes.sum()] += 1
+                    if rng is not None:
+                        sizes = rng.permutation(sizes)
+                    clips += [Clip(ep.index, c, part) for part in np.split(piece, np.cumsum(sizes)[:-1])]
     return clips
 
 
 def pack_batches(clips: Sequence[Clip], batch_size: int, rng: np.random.Generator | None = None,
                  min_size: int = 1) -> list[list[Clip]]:
-    """Pack clips of the same command into batches of ``batch_size`` samples (the last of each command
-    may be smaller; batches under ``min_size`` are dropped). A clip crossing a batch boundary is cut.
-    With ``rng`` the clip order and the order of batches are shuffled."""
+    """Pack whole clips of the same command into batches of at most ``batch_size`` samples (a clip
+    longer than ``batch_size`` is cut); batches under ``min_size`` are dropped. With ``rng`` the clip
+    order and the order of batches are shuffled."""
     if batch_size < 1:
         raise ValueError(f"batch_size must be >= 1, got {batch_size}")
     batches: list[list[Clip]] = []
@@ -74,17 +78,15 @@ def pack_batches(clips: Sequence[Clip], batch_size: int, rng: np.random.Generato
         if rng is not None:
             mine = [mine[i] for i in rng.permutation(len(mine))]
         current: list[Clip] = []
-        room = batch_size
+        size = 0
         for clip in mine:
-            steps = clip.steps
-            while steps.size:
-                take = steps[:room]
-                current.append(Clip(clip.episode, c, take))
-                steps = steps[room:]
-                room -= take.size
-                if room == 0:
+            for start in range(0, len(clip), batch_size):
+                part = Clip(clip.episode, c, clip.steps[start:start + batch_size])
+                if size + len(part) > batch_size:
                     batches.append(current)
-                    current, room = [], batch_size
+                    current, size = [], 0
+                current.append(part)
+                size += len(part)
         if current:
             batches.append(current)
     batches = [b for b in batches if sum(len(c) for c in b) >= min_size]

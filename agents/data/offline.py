@@ -66,6 +66,9 @@ class OfflineData:
             raise ValueError(f"unknown splits {sorted(unknown)}; valid: {SPLITS}")
         self.episodes: list[EpisodeData] = []
         raw_weather: list[str] = []
+        # Reading an episode decompresses all of it; convert its frames while it is in memory and drop
+        # those of splits not asked for once the split (which needs every episode's weather) is known.
+        convert = frame_size is not None and bool(frame_splits)
         for i in range(len(self.dataset)):
             ep = self.dataset[i]
             raw_weather.append(str(ep.attrs.get("weather", "unknown")))
@@ -76,13 +79,13 @@ class OfflineData:
                 noise=np.asarray(ep["noise"], bool),
                 expert_action=np.asarray(ep["expert_action"], np.float32),
                 windows=episode_windows(ep["position"], ep["yaw"], ep["speed"], ep["noise"]),
+                frames=to_model_frames(ep["image"], *frame_size) if convert else None,
             ))
         self.splits = split_episodes(raw_weather, self.ratios, seed)
         self.split_of = {i: s for s, idx in self.splits.items() for i in idx}
-        if frame_size is not None:
-            for s in frame_splits:
-                for i in self.splits[s]:
-                    self.load_frames(i)
+        for ep in self.episodes:
+            if self.split_of[ep.index] not in frame_splits:
+                ep.frames = None
 
     def load_frames(self, index: int) -> torch.Tensor:
         """Frames of episode ``index`` at the network input size (loaded once, then kept)."""

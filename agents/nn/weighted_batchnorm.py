@@ -24,13 +24,12 @@ class _WeightedBatchNormFn(torch.autograd.Function):
     @staticmethod
     def forward(ctx, x, weight, gamma, beta, eps):  # noqa: D102
         per_map = x.shape[2] * x.shape[3]
-        s1 = x.sum(dim=(2, 3), dtype=torch.float64)                                   # [N, C]
-        s2 = torch.linalg.vector_norm(x, dim=(2, 3)).double().square()               # [N, C]
         w = weight.double()
         count = float(w.sum()) * per_map
-        mean = (w @ s1) / count
-        var = ((w @ s2) / count - mean.square()).clamp_min(0.0)
-        mean, var = mean.to(x.dtype), var.to(x.dtype)
+        mean = ((w @ x.sum(dim=(2, 3), dtype=torch.float64)) / count).to(x.dtype)          # [C]
+        # Two passes (centre, then square): E[x^2] - E[x]^2 loses precision when |mean| >> std.
+        centred_sq = torch.linalg.vector_norm(x - mean.view(1, -1, 1, 1), dim=(2, 3)).double().square()
+        var = ((w @ centred_sq) / count).to(x.dtype)
         y = F.batch_norm(x, mean, var, gamma, beta, False, 0.0, eps)
         ctx.save_for_backward(x, weight, gamma, mean, var)
         ctx.eps, ctx.count = eps, count
@@ -42,15 +41,17 @@ class _WeightedBatchNormFn(torch.autograd.Function):
         # Eval-mode backward: dx = dy * gamma * invstd, dgamma = sum(dy * xhat), dbeta = sum(dy).
         dx, dgamma, dbeta = torch.ops.aten.native_batch_norm_backward(
             dy.contiguous(), x, gamma, mean, var, None, None, False, ctx.eps, [True, True, True])
-        # Gradient through the weighted statistics: dx_n -= w_n * gamma * invstd * (A + xhat_n * B).
+        # Gradient through the weighted statistics: dx_n -= w_n * gamma * invstd * (A + xhat_n * B),
+        # on the centred input (expanding it in x would cancel badly in float32 when |mean| >> std).
         invstd = torch.rsqrt(var + ctx.eps)
         a = dbeta / ctx.count
         b = dgamma / ctx.count
-        k1 = gamma * invstd * (a - invstd * b * mean)
-        k2 = gamma * invstd.square() * b
         w = weight.to(x.dtype)[:, None, None, None]
-        dx.addcmul_(x, w * k2[None, :, None, None], value=-1.0)
-        dx.sub_(w * k1[None, :, None, None])
+        c1 = (gamma * invstd * a)[None, :, None, None] * w
+        c2 = (gamma * invstd.square() * b)[None, :, None, None] * w
+        correction = x - mean.view(1, -1, 1, 1)
+        correction.mul_(c2).add_(c1)
+        dx.sub_(correction)
         return dx, None, dgamma, dbeta, None
 
 

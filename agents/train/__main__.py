@@ -12,6 +12,7 @@ from agents.dataclass_cli import add_dataclass_arguments, build
 from agents.train.checkpoint import CheckpointError
 from agents.train.config import TrainConfig
 from agents.train.loop import run_training
+from vtg_gym.dataset import DatasetError
 
 
 def make_parser(model: str | None) -> argparse.ArgumentParser:
@@ -42,7 +43,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     model_cfg = build(registry.get(cfg.model).config_cls, ns, parser)
     try:
         run_training(cfg, model_cfg)
-    except (FileExistsError, CheckpointError, ValueError) as e:
+    except (FileExistsError, CheckpointError, DatasetError, ValueError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:

@@ -24,10 +24,12 @@ class TrainConfig:
     """Run directory: best.pt, last.pt, log.csv, steps.csv, run.json."""
     epochs: int = 30
     """Maximum number of epochs (passes over the training samples)."""
-    batch_size: int = 24
-    """Samples per optimiser step. Each batch holds one command (each branch trains on its own data)."""
+    batch_size: int = 36
+    """Most samples per optimiser step (whole clips are packed). Each batch holds one command: each
+    branch trains on its own data, as the authors' script (the paper: 15 random samples)."""
     clip_len: int = 12
-    """Samples per contiguous clip; a batch packs batch_size / clip_len clips (1 = fully random samples)."""
+    """Most samples per contiguous clip; a batch packs about batch_size / clip_len clips from different
+    places (1: fully random samples, no frame sharing; longer: more sharing, less diverse batches)."""
     sample_stride: int = 2
     """Steps between consecutive samples of a clip (2: neighbours share 11 of 12 frames)."""
     shared_frames: bool = True
@@ -44,6 +46,9 @@ class TrainConfig:
     """Stop after this many optimiser steps in total (0: no limit)."""
     image_stats: Literal["data", "imagenet"] = "data"
     """Image normalisation: channel mean/std of the training frames, or ImageNet's (for pretrained weights)."""
+    output_stats: bool = True
+    """Trajectory models: heads predict standardised outputs, scaled back to m and m/s with training
+    statistics stored in the model (off: raw outputs, as the authors' release). The loss is in m, m/s."""
     pretrained_backbone: str = ""
     """File with torchvision MobileNet-V2 weights to start every frame encoder from ('' = from scratch)."""
     recovery_margin_s: float = 2.0

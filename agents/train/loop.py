@@ -93,7 +93,6 @@ def run_training(cfg: TrainConfig, model_cfg: Any | None = None, log: Callable[[
         cfg = replace(saved, **{k: getattr(cfg, k) for k in RESUME_OVERRIDES})
     elif cfg.resume:
         log(f"no {LAST} in {out}: starting a new run")
-    out.mkdir(parents=True, exist_ok=True)
     torch.set_flush_denormal(True)  # denormal floats in the LSTM / BN can slow CPU steps by 2-3x
     if cfg.threads:
         torch.set_num_threads(cfg.threads)
@@ -114,6 +113,7 @@ def run_training(cfg: TrainConfig, model_cfg: Any | None = None, log: Callable[[
     data = OfflineData(cfg.data, (model_cfg.input_height, model_cfg.input_width), cfg.split, cfg.seed,
                        frame_splits=("train", "val"))
     task = TASKS[spec.task](cfg, spec.samples)
+    out.mkdir(parents=True, exist_ok=True)
     log(f"{spec.name}: {spec.summary}")
     log(task.describe(data))
     if doc is None:
@@ -128,9 +128,10 @@ def run_training(cfg: TrainConfig, model_cfg: Any | None = None, log: Callable[[
     epoch_log.keep_until("step", state["step"])
     step_log.keep_until("step", state["step"])
 
-    def checkpoint(path: Path) -> None:
-        state["optimizer"] = optimizer.state_dict()
+    def checkpoint(path: Path, resumable: bool = True) -> None:
+        """last.pt carries the optimiser (to resume); best.pt only the model and its bookkeeping."""
         state["torch_rng"] = torch.get_rng_state()
+        state["optimizer"] = optimizer.state_dict() if resumable else None
         save_checkpoint(path, spec.name, model_cfg, model, state)
 
     more_steps = not cfg.max_steps or state["step"] < cfg.max_steps
@@ -224,7 +225,7 @@ def run_training(cfg: TrainConfig, model_cfg: Any | None = None, log: Callable[[
                 stop = "epochs"
             state["finished"], state["stop_reason"] = bool(stop), stop
             if improved:
-                checkpoint(out / BEST)
+                checkpoint(out / BEST, resumable=False)
             checkpoint(last_path)
             last_save = time.perf_counter()
             if stop:

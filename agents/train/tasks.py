@@ -86,6 +86,9 @@ class TrajectoryTask:
         _set_image_stats(model, data, self.cfg)
         rows = [ep.windows.motions[self.mask(ep)] for ep in data.split("train")]
         model.motion_norm.set(*moment_stats(np.concatenate(rows)))
+        if self.cfg.output_stats:
+            future = np.concatenate([ep.windows.future[self.mask(ep)] for ep in data.split("train")])
+            model.output_scale.set(*moment_stats(future.reshape(len(future), -1)))
 
     def plan(self, data: OfflineData, split: str, epoch: int | None) -> list[Any]:
         """Training (``epoch`` given): shuffled clips of ``clip_len``; evaluation: fixed long clips."""

@@ -22,7 +22,7 @@ from torch import nn
 from agents.nn.frame_encoder import FrameEncoder, FrameEncoderConfig
 from agents.nn.normalizer import ImageStandardizer, Standardizer
 from agents.trajectory.output import TrajectoryOutput
-from agents.trajectory.spec import COMMANDS, VALUES
+from agents.trajectory.spec import COMMANDS, FUTURE_POINTS, VALUES
 
 
 class TrajectoryBranch(nn.Module):
@@ -42,6 +42,7 @@ class BranchedTrajectoryModel(nn.Module):
         super().__init__()
         self.image_norm = ImageStandardizer()
         self.motion_norm = Standardizer(VALUES)
+        self.output_scale = Standardizer(FUTURE_POINTS * VALUES)
         self.branches = nn.ModuleList(
             TrajectoryBranch(FrameEncoder(encoder_cfg), make_generator()) for _ in COMMANDS)
 
@@ -69,7 +70,17 @@ class BranchedTrajectoryModel(nn.Module):
 
     def decode(self, branch: int, features: torch.Tensor, motions: torch.Tensor) -> TrajectoryOutput:
         """Generator of ``branch`` on per-frame features [B,12,D] and raw motions [B,12,3]."""
-        return self.branches[branch].generator(features, self.motion_norm(motions))
+        return self._to_units(self.branches[branch].generator(features, self.motion_norm(motions)))
+
+    def _to_units(self, out: TrajectoryOutput) -> TrajectoryOutput:
+        """Heads predict standardised outputs; scale them to metres and m/s with the training
+        statistics in ``output_scale`` (identity until fitted). log_var shifts by 2 log(std)."""
+        if not bool(self.output_scale.fitted):
+            return out
+        mean = self.output_scale.mean.view(FUTURE_POINTS, VALUES)
+        std = self.output_scale.std.view(FUTURE_POINTS, VALUES)
+        log_var = None if out.log_var is None else out.log_var + 2.0 * torch.log(std)
+        return TrajectoryOutput(out.trajectory * std + mean, log_var, out.attention)
 
     # -- routing ----------------------------------------------------------------------------------
     def _run(self, frames, frame_index, motions, command, shared: bool) -> TrajectoryOutput:
@@ -112,4 +123,4 @@ class BranchedTrajectoryModel(nn.Module):
                 window_frames = frames[flat]
             pooled = enc.pooled(self.image_norm(window_frames)).view(b, k, -1)
         features = enc.project(pooled)
-        return self.branches[c].generator(features, self.motion_norm(motions))
+        return self._to_units(self.branches[c].generator(features, self.motion_norm(motions)))

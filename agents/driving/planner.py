@@ -1,0 +1,46 @@
+"""Closed-loop use of a trajectory model: camera frame + ego pose + command -> planned trajectory.
+
+    planner = TrajectoryPlanner(model)          # a BranchedTrajectoryModel (VTGNet, ...), eval mode
+    planner.reset()                             # at each episode start
+    out = planner.step(image, x, y, yaw, speed, command)   # once per control step (15 Hz)
+
+One CNN pass per step: frames and features live in a ``RollingFeatureBuffer``, poses in a
+``MotionHistory``. ``out`` is a ``TrajectoryOutput`` for one sample (batch axis 1). Tracking the
+trajectory (a PID per vehicle) is the caller's job.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import torch
+
+from agents.data.frames import to_model_frames
+from agents.driving.feature_buffer import RollingFeatureBuffer
+from agents.driving.motion_history import MotionHistory
+from agents.trajectory.output import TrajectoryOutput
+
+
+class TrajectoryPlanner:
+    def __init__(self, model: torch.nn.Module):
+        self.model = model.eval()
+        cfg = model.config
+        self.size = (cfg.input_height, cfg.input_width)
+        self.features = RollingFeatureBuffer(self._encode)
+        self.motion = MotionHistory()
+
+    def _encode(self, branch: int, frames: torch.Tensor) -> torch.Tensor:
+        return self.model.encode(branch, frames)
+
+    def reset(self) -> None:
+        self.features.reset()
+        self.motion.reset()
+
+    @torch.no_grad()
+    def step(self, image: np.ndarray, x: float, y: float, yaw: float, speed: float, command: int) -> TrajectoryOutput:
+        """image uint8 [H,W,3] (any size: resized to the model's input); pose in the world frame."""
+        frame = to_model_frames(np.asarray(image)[None], *self.size)[0]
+        self.features.push(frame)
+        self.motion.push(x, y, yaw, speed)
+        feats = self.features.window(int(command)).unsqueeze(0)
+        motions = torch.from_numpy(self.motion.window()).unsqueeze(0)
+        return self.model.decode(int(command), feats, motions)

@@ -1,0 +1,104 @@
+import pickle
+
+import pytest
+import torch
+
+from agents import registry
+from agents.train.checkpoint import CheckpointError, load_model, read_checkpoint, save_checkpoint
+from agents_helpers import single_thread, tiny_config  # noqa: F401
+
+pytestmark = pytest.mark.usefixtures("single_thread")
+
+
+def _saved(tmp_path, name="vtgnet"):
+    torch.manual_seed(0)
+    cfg = tiny_config(name)
+    model = registry.get(name).make(cfg)
+    model.image_norm.set([0.4, 0.5, 0.6], [0.2, 0.2, 0.3])
+    path = save_checkpoint(tmp_path / "model.pt", name, cfg, model, {"epoch": 3, "history": [{"loss": 1.0}]})
+    return path, model, cfg
+
+
+@pytest.mark.parametrize("name", ["vtgnet", "m2", "cnnstate_fc", "cilrs"])
+def test_round_trip(tmp_path, name):
+    path, model, cfg = _saved(tmp_path, name)
+    loaded, doc = load_model(path)
+    assert type(loaded) is type(model) and loaded.config == cfg
+    assert doc["train"]["epoch"] == 3
+    theirs = loaded.state_dict()
+    for k, v in model.state_dict().items():
+        assert torch.equal(theirs[k], v), k
+    assert torch.equal(loaded.image_norm.mean, torch.tensor([0.4, 0.5, 0.6]))  # statistics travel along
+    torch.load(path, weights_only=True)  # loads without unpickling code
+
+
+def test_tampered_weights_are_detected(tmp_path):
+    path, _, _ = _saved(tmp_path)
+    doc = torch.load(path, weights_only=True)
+    key = next(k for k in doc["state_dict"] if k.endswith("fc.weight"))
+    doc["state_dict"][key][0, 0] += 1.0
+    torch.save(doc, path)
+    with pytest.raises(CheckpointError, match="has been modified"):
+        load_model(path)
+
+
+def test_tampered_config_is_detected(tmp_path):
+    path, _, _ = _saved(tmp_path)
+    doc = torch.load(path, weights_only=True)
+    doc["model"]["config"]["lstm_hidden"] = 99
+    torch.save(doc, path)
+    with pytest.raises(CheckpointError, match="has been modified"):
+        read_checkpoint(path)
+
+
+def test_truncated_file(tmp_path):
+    path, _, _ = _saved(tmp_path)
+    data = path.read_bytes()
+    path.write_bytes(data[: len(data) // 2])
+    with pytest.raises(CheckpointError, match="not a loadable checkpoint"):
+        load_model(path)
+
+
+def test_foreign_files(tmp_path):
+    _, model, _ = _saved(tmp_path)
+    bare = tmp_path / "bare.pt"
+    torch.save(model.state_dict(), bare)
+    with pytest.raises(CheckpointError, match="bare state dict"):
+        load_model(bare)
+    odd = tmp_path / "pickled.pt"
+    with open(odd, "wb") as f:
+        pickle.dump({"format": "vtg_gym.agents.checkpoint", "obj": registry.ModelSpec}, f)
+    with pytest.raises(CheckpointError, match="weights_only"):
+        load_model(odd)
+    with pytest.raises(CheckpointError, match="no checkpoint"):
+        load_model(tmp_path / "missing.pt")
+
+
+def test_unknown_model_or_config_key(tmp_path):
+    path, model, cfg = _saved(tmp_path)
+    from agents.dataclass_cli import as_dict
+    from agents.train.checkpoint import state_digest
+
+    doc = torch.load(path, weights_only=True)
+    doc["model"]["name"] = "not_a_model"
+    doc["digest"] = state_digest("not_a_model", doc["model"]["config"], doc["state_dict"])
+    torch.save(doc, path)
+    with pytest.raises(CheckpointError, match="valid models: vtgnet"):
+        load_model(path)
+    doc["model"] = {"name": "vtgnet", "config": dict(as_dict(cfg), colour="red")}
+    doc["digest"] = state_digest("vtgnet", doc["model"]["config"], doc["state_dict"])
+    torch.save(doc, path)
+    with pytest.raises(CheckpointError, match="unknown keys \\['colour'\\]"):
+        load_model(path)
+
+
+def test_weights_that_do_not_fit(tmp_path):
+    path, _, _ = _saved(tmp_path, "vtgnet")
+    from agents.train.checkpoint import state_digest
+
+    doc = torch.load(path, weights_only=True)
+    doc["model"]["name"] = "m2"  # same config class, no attention layers
+    doc["digest"] = state_digest("m2", doc["model"]["config"], doc["state_dict"])
+    torch.save(doc, path)
+    with pytest.raises(CheckpointError, match="do not fit model 'm2'"):
+        load_model(path)

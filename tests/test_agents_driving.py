@@ -1,0 +1,72 @@
+import numpy as np
+import pytest
+import torch
+
+from agents.data.offline import OfflineData
+from agents.data.windows import episode_windows
+from agents.driving import MotionHistory, RollingFeatureBuffer, TrajectoryPlanner
+from agents.vtgnet import VTGNet
+from agents_helpers import H, W, fixture_dataset, single_thread, tiny_vtgnet_config  # noqa: F401
+
+pytestmark = pytest.mark.usefixtures("single_thread")
+
+
+def test_buffer_runs_the_cnn_once_per_step_and_matches_recomputation():
+    torch.manual_seed(0)
+    calls = []
+
+    def encode(branch, frames):
+        calls.append((branch, frames.shape[0]))
+        return frames.float().mean(dim=(1, 2, 3))[:, None] + branch   # a stand-in feature
+
+    buf = RollingFeatureBuffer(encode)
+    frames = [torch.full((3, 4, 4), float(i), dtype=torch.float32) for i in range(60)]
+    for t, f in enumerate(frames):
+        buf.push(f)
+        window = buf.window(2)
+        ids = [max(t + o, 0) for o in range(-22, 1, 2)]
+        assert torch.equal(window[:, 0], torch.tensor([float(i) + 2 for i in ids]))
+    # Steady command: one frame per step (plus the two warm-up steps where the window is short).
+    assert sum(n for _, n in calls) == 60 and all(n == 1 for _, n in calls)
+    assert len(buf.frames) == 23 and len(buf.features[2]) <= 23
+    calls.clear()
+    buf.push(torch.zeros(3, 4, 4))
+    buf.window(0)                                 # a command switch: the new branch fills its window once
+    assert calls == [(0, 12)]
+    buf.push(torch.zeros(3, 4, 4))
+    buf.window(0)
+    assert calls[-1] == (0, 12)                   # the other parity's 11 and the newest frame, once
+    buf.push(torch.zeros(3, 4, 4))
+    buf.window(0)
+    assert calls[-1] == (0, 1)
+
+
+def test_motion_history_matches_training_windows():
+    path = fixture_dataset()
+    from vtg_gym.dataset import load
+
+    ep = load(path)[0]
+    w = episode_windows(ep["position"], ep["yaw"], ep["speed"], ep["noise"])
+    hist = MotionHistory()
+    for t in range(60):
+        hist.push(ep["position"][t, 0], ep["position"][t, 1], ep["yaw"][t], ep["speed"][t])
+    assert np.allclose(hist.window(), w.motions[59], atol=1e-4)
+
+
+def test_planner_equals_the_model_on_the_same_window():
+    torch.manual_seed(0)
+    model = VTGNet(tiny_vtgnet_config()).eval()
+    data = OfflineData(fixture_dataset(), (H, W), seed=0)
+    ep = data.episodes[0]
+    from vtg_gym.dataset import load
+
+    raw = load(fixture_dataset())[0]
+    planner = TrajectoryPlanner(model)
+    t_end = 50
+    for t in range(t_end + 1):
+        out = planner.step(raw["image"][t], *raw["position"][t, :2], raw["yaw"][t], raw["speed"][t], 2)
+    idx = torch.arange(t_end - 22, t_end + 1, 2)
+    ref = model(ep.frames[idx][None], torch.from_numpy(ep.windows.motions[t_end])[None], torch.tensor([2]))
+    assert torch.allclose(out.trajectory, ref.trajectory, atol=1e-5)
+    assert torch.allclose(out.attention, ref.attention, atol=1e-6)
+    assert planner.features.encoded_frames == t_end + 1

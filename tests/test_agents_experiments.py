@@ -1,0 +1,41 @@
+import re
+
+import pytest
+
+from agents_helpers import fixture_dataset, scratch_dir, single_thread  # noqa: F401
+
+pytestmark = pytest.mark.usefixtures("single_thread")
+
+
+def test_bench_training_prints_the_speedup_line(capsys):
+    from experiments.bench_training import BenchConfig, run
+
+    run(BenchConfig(input_height=32, input_width=48, width_mult=0.25, rounds=1, batch_size=12, clip_len=6))
+    lines = capsys.readouterr().out.strip().splitlines()
+    assert re.fullmatch(r"shared-frame speedup: \d+\.\d\dx", lines[-1])
+    frames = {m.group(1): float(m.group(2)) for m in
+              (re.search(r"(shared-frame|per-window):.* (\d+\.\d+) CNN frames per sample", line) for line in lines) if m}
+    assert frames["per-window"] == 12.0 and frames["shared-frame"] < 4.0
+
+
+def test_offline_study_scripts_write_tables_and_figures(capsys):
+    from experiments import fig_attention, fig_samples, table2, table3
+
+    out = scratch_dir("study")
+    argv = ["--data", fixture_dataset(), "--out", str(out), "--fast", "--max-steps", "3", "--no-progress",
+            "--batch-size", "12"]
+    table2.main(argv)
+    table3.main(argv)
+    fig_samples.main(argv)
+    fig_attention.main(argv)
+    text = (out / "table2.md").read_text()
+    for row in ("| CNN-FC |", "| CNN-LSTM |", "| CNNState-FC |", "| VTGNet |", "## Environments", "## Commands"):
+        assert row in text
+    assert "paper's ordering" in text
+    assert "Training data" in (out / "table3.md").read_text()
+    for fig in ("fig8_baselines.png", "fig9_environments.png", "fig11_ablations.png", "fig13_attention.png"):
+        assert (out / fig).stat().st_size > 5000, fig
+    # A second run reuses the trained models and cached predictions.
+    capsys.readouterr()
+    table2.main(argv)
+    assert "== training" not in capsys.readouterr().out

@@ -1,0 +1,189 @@
+import csv
+import json
+from dataclasses import dataclass, field
+from typing import Literal
+
+import numpy as np
+import pytest
+import torch
+
+from agents import registry
+from agents.data.offline import OfflineData
+from agents.dataclass_cli import field_docs, parse
+from agents.train.__main__ import main as train_main
+from agents.train.__main__ import make_parser
+from agents.train.checkpoint import read_checkpoint
+from agents.train.config import TrainConfig
+from agents.train.loop import run_training
+from agents.train.tasks import TrajectoryTask
+from agents.trajectory.losses import squared_error_loss
+from agents_helpers import H, W, fixture_dataset, scratch_dir, single_thread, tiny_config  # noqa: F401
+
+pytestmark = pytest.mark.usefixtures("single_thread")
+
+
+@dataclass
+class _Demo:
+    """A demo config."""
+
+    name: str
+    """Who."""
+    mode: Literal["a", "b"] = "a"
+    """Which mode."""
+    sizes: tuple[int, ...] = (1, 2)
+    """Some sizes [px]."""
+    flag: bool = True
+    """A switch."""
+    pick: str = field(default="x", metadata={"choices": lambda: ["x", "y"]})
+    """Dynamic choices."""
+
+
+def test_dataclass_cli_parses_types_and_documents_fields(capsys):
+    cfg = parse(_Demo, ["--name", "n", "--mode", "b", "--sizes", "3", "4", "5", "--no-flag", "--pick", "y"])
+    assert cfg == _Demo("n", "b", (3, 4, 5), False, "y")
+    assert field_docs(_Demo)["sizes"] == "Some sizes [px]."
+    with pytest.raises(SystemExit):
+        parse(_Demo, ["--name", "n", "--mode", "c"])
+    err = capsys.readouterr().err
+    assert "invalid choice: 'c'" in err and "'a', 'b'" in err
+    with pytest.raises(SystemExit):
+        parse(_Demo, ["--name", "n", "--colour", "red"])
+    assert "unrecognized arguments: --colour" in capsys.readouterr().err
+
+
+def test_train_help_lists_docs_and_model_options(capsys):
+    help_text = make_parser("vtgnet").format_help()
+    assert "Adam learning rate (the paper: 1e-4)." in help_text
+    assert "--width-mult" in help_text and "MobileNet-V2 width multiplier" in help_text
+    assert "--attention-widths" in help_text
+    assert "--speed-dim" in make_parser("cilrs").format_help()
+    assert "--width-mult" not in make_parser(None).format_help()
+    for name in registry.names():
+        assert name in make_parser(None).format_help()
+
+
+@pytest.mark.parametrize("argv,message", [
+    (["--model", "vtgnett"], "invalid choice: 'vtgnett'"),
+    (["--batch-size", "1"], "--batch-size must be >= 2"),
+    (["--lr", "fast"], "argument --lr: invalid float value: 'fast'"),
+    (["--image-stats", "coco"], "invalid choice: 'coco'"),
+    (["--width-mult", "-1"], "width_mult must be positive"),
+])
+def test_bad_values_give_clear_errors(argv, message, capsys):
+    base = {"--model": "vtgnet", "--data": "d", "--out": "o"}
+    args = []
+    for k, v in base.items():
+        if k not in argv:
+            args += [k, v]
+    with pytest.raises(SystemExit) as e:
+        train_main(args + argv)
+    assert e.value.code == 2
+    err = capsys.readouterr().err
+    assert message in err
+    if "vtgnett" in message:
+        assert "vtgnet" in err and "cilrs_pp" in err  # names the valid choices
+
+
+def test_unknown_model_names_valid_ones():
+    with pytest.raises(ValueError, match="valid models: vtgnet, cnn_fc"):
+        TrainConfig(model="nope", data="d", out="o")
+    with pytest.raises(KeyError, match="valid models"):
+        registry.get("nope")
+
+
+def _cfg(out, **kw):
+    base = dict(model="vtgnet", data=fixture_dataset(), out=str(out), epochs=2, batch_size=8, clip_len=4,
+                progress=False, seed=0)
+    return TrainConfig(**{**base, **kw})
+
+
+def _rows(path):
+    with open(path) as f:
+        return list(csv.DictReader(f))
+
+
+def test_training_writes_checkpoints_logs_and_resumes_exactly():
+    out_a, out_b = scratch_dir("run_a"), scratch_dir("run_b")
+    quiet = lambda *_: None  # noqa: E731
+    full = run_training(_cfg(out_a), tiny_config("vtgnet"), log=quiet)
+    assert full.stop_reason == "epochs" and full.epochs == 2
+    for f in ("best.pt", "last.pt", "log.csv", "steps.csv", "run.json", "result.json"):
+        assert (out_a / f).exists(), f
+    assert len(_rows(out_a / "log.csv")) == 2
+    info = json.loads((out_a / "run.json").read_text())
+    assert info["model"]["name"] == "vtgnet" and info["parameters"] > 0
+
+    # Interrupted mid-epoch (--max-steps), then resumed: the same weights as the uninterrupted run.
+    stop_at = full.steps // 2 - 1
+    part = run_training(_cfg(out_b, max_steps=stop_at), tiny_config("vtgnet"), log=quiet)
+    assert part.steps == stop_at and part.stop_reason == "max_steps"
+    with pytest.raises(FileExistsError, match="--resume"):
+        run_training(_cfg(out_b), tiny_config("vtgnet"), log=quiet)
+    resumed = run_training(_cfg(out_b, resume=True), log=quiet)
+    assert resumed.steps == full.steps and resumed.epochs == 2
+    a, b = read_checkpoint(out_a / "last.pt"), read_checkpoint(out_b / "last.pt")
+    for k, v in a["state_dict"].items():
+        assert torch.equal(v, b["state_dict"][k]), k
+    steps = [int(r["step"]) for r in _rows(out_b / "steps.csv")]
+    assert steps == sorted(set(steps))  # nothing logged twice
+    again = run_training(_cfg(out_b, resume=True), log=quiet)
+    assert again.steps == full.steps  # finished: nothing more to do
+    # The best checkpoint rebuilds the model with the training statistics.
+    best = read_checkpoint(out_a / "best.pt")
+    assert best["model"]["config"]["input_height"] == H and best["train"]["optimizer"] is None
+    assert bool(best["state_dict"]["image_norm.fitted"]) and bool(best["state_dict"]["output_scale.fitted"])
+
+
+def test_cli_entry_point_trains(capsys):
+    out = scratch_dir("cli")
+    code = train_main(["--model", "cnn_fc", "--data", fixture_dataset(), "--out", str(out), "--epochs", "1",
+                       "--batch-size", "8", "--no-progress", "--input-height", str(H), "--input-width", str(W),
+                       "--width-mult", "0.25", "--fc-widths", "32", "16"])
+    assert code == 0
+    text = capsys.readouterr().out
+    assert "command turn_left" in text and "epoch 1: train loss" in text
+    assert read_checkpoint(out / "best.pt")["model"]["config"]["fc_widths"] == [32, 16]
+
+
+def _tiny_training(name: str, steps: int):
+    """Train ``name`` on one short noise-free episode (batches of 2 clips of 6): errors before/after."""
+    torch.manual_seed(0)
+    path = fixture_dataset(episodes=1, steps=110, noise=False, seed=7)
+    data = OfflineData(path, (H, W), ratios=(1, 0, 0), seed=0)
+    cfg = TrainConfig(model=name, data=path, out="unused", batch_size=12, clip_len=6, lr=3e-3, seed=0)
+    task = TrajectoryTask(cfg, "trajectory")
+    model = registry.get(name).make(tiny_config(name))
+    task.fit_normalizers(model, data)
+    opt = torch.optim.Adam(model.parameters(), lr=cfg.lr)
+    batches = [task.batch(data, item) for item in task.plan(data, "train", 0)]
+    model.train()
+
+    def measure() -> tuple[float, float]:
+        with torch.no_grad():
+            losses = [float(task.loss(model, b)) for b in batches]
+            errors = [float(squared_error_loss(task.forward(model, b).trajectory, b.target)) for b in batches]
+        return float(np.mean(losses)), float(np.mean(errors))
+
+    before = measure()
+    for step in range(steps):
+        loss = task.loss(model, batches[step % len(batches)])
+        opt.zero_grad()
+        loss.backward()
+        opt.step()
+    return before, measure()
+
+
+def test_a_model_overfits_a_tiny_fixture():
+    """M1 (VTGNet without the uncertainty head: its loss is the squared error) in 300 steps: the
+    training loss falls at least 10x."""
+    (loss0, _), (loss1, _) = _tiny_training("m1", 300)
+    assert loss1 < loss0 / 10, (loss0, loss1)
+
+
+def test_vtgnet_learns_a_tiny_fixture():
+    """The heteroscedastic loss can go below zero (it is a negative log-likelihood), so "10x lower"
+    is not defined for it; in 200 steps VTGNet must lower it by a nat per output and more than halve
+    its trajectory error."""
+    (loss0, err0), (loss1, err1) = _tiny_training("vtgnet", 200)
+    assert loss1 < loss0 - 1.0, (loss0, loss1)
+    assert err1 < err0 / 2, (err0, err1)
