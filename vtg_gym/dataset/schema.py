@@ -53,7 +53,8 @@ EPISODE_ATTRS: dict[str, str] = {
     "outcome": "success, collision, timeout or off_route",
     "dt": "control period [s]",
     "route_length": "length of the planned route [m]",
-    "camera": "camera resolution and field of view: {height, width, fov_deg}",
+    "camera": "camera resolution, horizontal field of view and mount: {height, width, fov_deg, "
+              "mount_forward_m, mount_height_m, pitch_deg}",
     # Written by ``python -m vtg_gym.collect`` (optional for other writers):
     "agent": "the driver that recorded the episode, e.g. expert",
     "steps": "number of control steps T",
