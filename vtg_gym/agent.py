@@ -57,6 +57,9 @@ AgentFactory = Union[Callable[..., Agent], str]
 #: name -> factory (a callable or a "module:attribute" string imported lazily).
 _REGISTRY: dict[str, AgentFactory] = {
     "expert": "vtg_gym.expert:ExpertAgent",
+    # Learned agents live in ``agents/`` (the ``agents`` extra); imported only when asked for.
+    "vtgnet": "agents.closed_loop:TrajectoryAgent",  # any trajectory model checkpoint, tracked by a PID
+    "cilrs": "agents.closed_loop:ControlAgent",  # CILRS / CILRS++ checkpoints: end-to-end control
 }
 
 

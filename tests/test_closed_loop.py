@@ -1,0 +1,110 @@
+"""Closed-loop agents: the trajectory tracker drives a plan, and learned agents run in the benchmark."""
+
+import json
+
+import gymnasium as gym
+import numpy as np
+import pytest
+import torch
+
+import vtg_gym  # noqa: F401
+from agents.closed_loop import TrajectoryTracker
+from agents.closed_loop.tracker import TRAJECTORY_DT_S
+from agents.registry import get as get_model
+from agents.train.checkpoint import save_checkpoint
+from tests.agents_helpers import scratch_dir, tiny_config
+from vtg_gym.agent import make_agent
+from vtg_gym.vehicles.spec import VEHICLES
+
+
+def route_plan(base, v=9.0):
+    """The plan a perfect planner would give: the route ahead at speed v, in the body frame."""
+    pv = base.privileged()
+    r, ego = pv.route, pv.ego
+    s = pv.route_progress_m + v * TRAJECTORY_DT_S * np.arange(1, 23)
+    xy = np.stack([np.interp(s, r.s, r.xy[:, 0]), np.interp(s, r.s, r.xy[:, 1])], 1) - ego.position[:2]
+    c, sn = np.cos(ego.yaw), np.sin(ego.yaw)
+    return np.stack([-(xy @ [-sn, c]), xy @ [c, sn], np.full(22, v)], 1)
+
+
+@pytest.mark.parametrize("vehicle", sorted(VEHICLES))
+def test_tracker_drives_a_route_plan_to_the_goal(vehicle):
+    env = gym.make("vtg_gym/Drive-v0", vehicle=vehicle, camera_enabled=False, route_length_m=(150, 250))
+    try:
+        _, info = env.reset(seed=1)
+        base = env.unwrapped
+        tracker = TrajectoryTracker(base.vehicle_spec)
+        turns = 0
+        while True:
+            _, _, term, trunc, info = env.step(tracker.act(route_plan(base), info["speed"]))
+            turns += info["command_name"] != "straight"
+            if term or trunc:
+                break
+        assert info["outcome"] == "success" and turns > 0
+    finally:
+        env.close()
+
+
+def test_tracker_steers_towards_the_plan_and_brakes_for_a_stop():
+    tracker = TrajectoryTracker(VEHICLES["car"])
+    t = np.arange(1, 23)[:, None] * TRAJECTORY_DT_S
+    straight = np.hstack([np.zeros((22, 1)), 8.0 * t, np.full((22, 1), 8.0)])
+    left = straight.copy()
+    left[:, 0] = -0.05 * left[:, 1] ** 2  # x is to the right: negative x curves left
+    assert tracker.act(straight, 8.0)[0] == pytest.approx(0.0, abs=1e-6)
+    assert tracker.act(left, 8.0)[0] > 0.05
+    assert tracker.act(left * [-1, 1, 1], 8.0)[0] < -0.05
+    stop = np.hstack([np.zeros((22, 2)), np.zeros((22, 1))])
+    steer, throttle, brake = tracker.act(stop, 0.1)
+    assert throttle == 0.0 and brake == 1.0
+    slower = straight * [1, 1, 0.25]
+    assert tracker.act(slower, 8.0)[2] > 0.0
+
+
+@pytest.fixture(scope="module")
+def checkpoints():
+    torch.manual_seed(0)
+    out = {}
+    for name in ("vtgnet", "cilrs_pp"):
+        cfg = tiny_config(name)
+        model = get_model(name).make(cfg)
+        out[name] = str(save_checkpoint(scratch_dir(name) / "best.pt", name, cfg, model))
+    return out
+
+
+@pytest.mark.parametrize("agent, model", [("vtgnet", "vtgnet"), ("cilrs", "cilrs_pp")])
+def test_learned_agents_drive_the_env(checkpoints, agent, model):
+    drv = make_agent(agent, checkpoint=checkpoints[model])
+    env = gym.make("vtg_gym/Drive-v0", vehicle="motorcycle", route_length_m=(60, 100))
+    try:
+        obs, info = env.reset(seed=0)
+        drv.reset(env)
+        for _ in range(30):
+            a = drv.act(obs, info)
+            assert a.shape == (3,) and a.dtype == np.float32 and np.all(np.isfinite(a))
+            assert -1 <= a[0] <= 1 and 0 <= a[1] <= 1 and 0 <= a[2] <= 1
+            obs, _, term, trunc, info = env.step(a)
+            if term or trunc:
+                break
+        if agent == "vtgnet":
+            assert drv.last_plan.shape == (22, 3) and drv.last_uncertainty > 0
+    finally:
+        env.close()
+
+
+def test_wrong_kind_of_checkpoint_is_a_clear_error(checkpoints):
+    with pytest.raises(ValueError, match="use --agent vtgnet"):
+        make_agent("cilrs", checkpoint=checkpoints["vtgnet"])
+    with pytest.raises(ValueError, match="use --agent cilrs"):
+        make_agent("vtgnet", checkpoint=checkpoints["cilrs_pp"])
+
+
+def test_benchmark_runs_a_learned_agent(checkpoints, tmp_path):
+    from vtg_gym.benchmark import main
+
+    rc = main(["--agent", "vtgnet", "--agent-kwargs", json.dumps({"checkpoint": checkpoints["vtgnet"]}),
+               "--tasks", "NewVehicleTown-Empty", "--episodes-per-task", "5", "--route-length", "40", "60",
+               "--workers", "1", "--out", str(tmp_path), "--quiet"])
+    assert rc == 0
+    res = json.loads((tmp_path / "results.json").read_text())
+    assert res["NewVehicleTown-Empty"]["episodes"] == 5
