@@ -78,7 +78,7 @@ def test_registry(tmp_path):
     assert isinstance(make_agent("expert"), ExpertAgent)
     assert isinstance(make_agent("vtg_gym.expert:ExpertAgent", lookahead_min_m=2.5), ExpertAgent)
     with pytest.raises(ValueError, match="registered agents are"):
-        make_agent("vtgnet")
+        make_agent("no-such-agent")
     with pytest.raises(ValueError, match="cannot import"):
         make_agent("no.such.module:factory")
     register_agent("constant-test", make_constant, overwrite=True)
