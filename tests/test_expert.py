@@ -63,6 +63,9 @@ class ScriptedTraffic:
         self.vel = np.zeros(2)
         ScriptedTraffic.instances.append(self)
 
+    def set_ego_vehicle(self, spec):
+        pass
+
     def configure(self, kind, size, xy, yaw, vel):
         self.kind, self.size = kind, size
         if self.body is not None:
@@ -246,5 +249,36 @@ def test_junction_gate_waits_for_a_vehicle_inside_the_junction():
         assert junction_gate(route, spans, span.s_start + 1.0, [crossing], 1.8, 45.0) == np.inf  # committed
         far = Obstacle(CollisionClass.VEHICLE, tuple(span.centre + 3 * span.radius), 0.0, (0.0, 0.0), 4.5, 1.8)
         assert junction_gate(route, spans, s_front, [far], 1.8, 45.0) == np.inf
+    finally:
+        env.close()
+
+
+def test_expert_counter_steers_the_strongest_perturbation_within_the_kerbs_and_smoothly():
+    """Half of full lock for 1 s at 40 km/h on a straight road: the motorcycle's yaw-rate damping
+    counter-steers it before it reaches the lamps 0.6 m behind the kerb (2.35 m from the lane centre;
+    it used to stray 2.1 m), and it steers smoothly (no ringing at the control rate)."""
+    env = gym.make("vtg_gym/Drive-v0", vehicle="motorcycle", camera_enabled=False, route_length_m=(300.0, 500.0))
+    try:
+        for seed in range(300):
+            env.reset(seed=seed)
+            r = env.unwrapped.route
+            if np.ptp(r.yaw[r.s < 150.0]) < 0.02:
+                break
+        agent = ExpertAgent()
+        agent.reset(env)
+        t0, dur, steer, offsets = 8.0, 1.0, [], []
+        for i in range(15 * 14):
+            a = agent.act(None, None)
+            steer.append(float(a[0]))
+            t = i / 15.0
+            if t0 <= t < t0 + dur:
+                a = a.copy()
+                a[0] = np.clip(a[0] - 0.5 * (1.0 - abs(2.0 * (t - t0) / dur - 1.0)), -1.0, 1.0)
+            _, _, term, trunc, info = env.step(a)
+            assert not term, info["outcome"]
+            offsets.append(abs(info["lane_offset_m"]))
+        lamp_edge = 1.75 + 0.6 - 0.125  # kerb, lamp line, lamp half size [m]
+        assert max(offsets) < lamp_edge - 0.52 - 0.1  # its wheels (0.52 m out) stay 0.1 m clear
+        assert np.abs(np.diff(steer[: int(t0 * 15)])).sum() / t0 < 0.1  # [full lock per second]
     finally:
         env.close()

@@ -164,7 +164,7 @@ def test_a_stopped_ego_is_not_hit_from_behind(env):
         _, _, term, _, info = env.step(BRAKE)
         assert not term and info["collision"] == "none"
     assert f.plan[0, 0] == lane and f.v[0] < 0.05  # it waits behind the ego ...
-    gap = (s - traffic.cfg.ego_length_m / 2) - (f.s[0] + f.length[0] / 2)
+    gap = (s - traffic.ego_length_m / 2) - (f.s[0] + f.length[0] / 2)
     assert 0.5 < gap < 6.0  # ... at a short, positive bumper gap
 
 
@@ -228,7 +228,7 @@ def test_midblock_crossings_start_beyond_the_egos_stopping_distance(env):
 
 
 def traffic_ego_half(base) -> float:
-    return base.world.traffic.cfg.ego_length_m / 2
+    return base.world.traffic.ego_length_m / 2
 
 
 def test_agents_are_drawn_in_view_and_hidden_outside_it(env):
@@ -275,3 +275,89 @@ def test_out_of_view_spawning_leaves_the_first_frame_to_fill_up():
         assert traffic.bodies.visible.any()  # ... until they come into it
     finally:
         p.disconnect(client)
+
+
+def _connector(graph, start, end):
+    """The connector lane that runs from ``start`` to ``end`` (points in the world)."""
+    for lane in graph.lanes:
+        if (lane.kind == "junction" and np.hypot(*(lane.points[0] - start)) < 1.0
+                and np.hypot(*(lane.points[-1] - end)) < 1.0):
+            return lane.id
+    raise AssertionError(f"no connector from {start} to {end}")
+
+
+@pytest.fixture()
+def bare_traffic():
+    """Town01 dynamic traffic in a client of its own, emptied: the test places whom it needs."""
+    import pybullet as p
+
+    client = p.connect(p.DIRECT)
+    town = load_town("Town01")
+    traffic = DynamicTraffic(client, town, 0.5)
+    lane = town.graph.road_lanes[0]
+    traffic.reset(np.random.default_rng(0), lane.points[30], float(lane.yaw[30]), lane.points[30:80])
+    traffic.fleet.active[:] = False
+    traffic.crowd.active[:] = False
+    yield traffic
+    p.disconnect(client)
+
+
+def test_a_vehicle_turning_past_a_small_ego_keeps_its_gap_to_the_egos_real_footprint(bare_traffic):
+    """The motorcycle stands half-way round its left turn at Town01's (110, 200) T-junction; a vehicle
+    turns left from the east arm into the south arm past its nose. A 5 m x 2 m box round the
+    motorcycle would be in that vehicle's path and it would wait for the motorcycle, which waits for
+    it; the motorcycle's own footprint (body and wheels, 2.2 m x 1.04 m) is clear, and it drives on.
+    A car standing there is in its way."""
+    from vtg_gym.vehicles.spec import CAR, MOTORCYCLE
+
+    traffic = bare_traffic
+    f, net = traffic.fleet, traffic.net
+    conn = _connector(traffic.town.graph, np.array([120.0, 201.75]), np.array([108.25, 190.0]))
+    ego_xy, ego_yaw = np.array([111.4, 192.0]), 1.71
+    passed = {}
+    for spec in (MOTORCYCLE, CAR):
+        traffic.set_ego_vehicle(spec)
+        f.place(0, conn, 2.0, speed=4.0, desired_speed=8.0)
+        for _ in range(60):
+            traffic.tick(1.0 / 15.0, ego_xy, ego_yaw, 0.0)
+        passed[spec.name] = f.plan[0, 0] != conn or f.s[0] > net.length[conn] - 2.0
+    assert traffic.ego_length_m == pytest.approx(4.5) and traffic.ego_width_m == pytest.approx(1.8)
+    assert passed == {"motorcycle": True, "car": False}
+
+
+def test_no_grant_across_an_ego_that_is_in_the_junction_or_about_to_enter_it(bare_traffic):
+    """The ego counts as holding the connectors it is on or will enter within 3 s: a vehicle asking
+    for a connector across it waits at its stop line (and its way ahead ends there), a vehicle
+    whose connector does not conflict drives through, and once the ego is gone the waiting one
+    gets its grant (and its way ahead runs on through the junction)."""
+    from vtg_gym.vehicles.spec import CAR
+
+    traffic = bare_traffic
+    traffic.set_ego_vehicle(CAR)
+    f, net, geo, g = traffic.fleet, traffic.net, traffic.fleet.geo, traffic.town.graph
+    ego_conn = _connector(g, np.array([111.75, 190.0]), np.array([100.0, 201.75]))  # south -> west, left
+    crossing = _connector(g, np.array([120.0, 201.75]), np.array([108.25, 190.0]))  # east -> south, left
+    assert geo.conflicts(ego_conn, crossing)
+    east_in = g.predecessors(crossing)[0]
+    cases = {"inside": (geo.path[ego_conn][len(geo.path[ego_conn]) // 3], 0.0),
+             "arriving": (np.array([111.75, 186.0]), 0.0)}  # standing, its front 1.75 m before the line
+    for name, (ego_xy, speed) in cases.items():
+        k = int(np.argmin(np.hypot(*(geo.path[ego_conn] - ego_xy).T)))
+        ego_yaw = float(geo.path_yaw[ego_conn][k]) if name == "inside" else np.pi / 2
+        f.active[:] = False
+        f.junctions.reset()
+        f.place(0, east_in, net.length[east_in] - 12.0, speed=5.0, desired_speed=8.0)
+        f.plan[0, 1] = crossing
+        for _ in range(60):
+            traffic.tick(1.0 / 15.0, ego_xy, ego_yaw, speed)
+        assert f.junctions.held[0] != crossing, name
+        assert f.plan[0, 0] == east_in and f.v[0] < 0.1, name  # waiting at its stop line
+        way = traffic.obstacles()[0].path
+        to_line = np.hypot(*(np.asarray(way[-1]) - g.lanes[east_in].points[-1]))
+        assert to_line < f.length[0] / 2 + f.cfg.stop_line_margin_m + 0.5, name  # it ends at the stop line
+    parked = np.array([-40.0, -40.0])
+    for _ in range(30):
+        traffic.tick(1.0 / 15.0, parked, 0.0, 0.0)
+    assert f.junctions.held[0] == crossing
+    way = np.asarray(traffic.obstacles()[0].path)
+    assert len(way) > 20 and np.hypot(*(way[-1] - g.lanes[east_in].points[-1])) > 10.0

@@ -5,9 +5,14 @@ road graph, follows the route's lane centre with pure pursuit (plus yaw-rate dam
 short motorcycle from fishtailing after a perturbation), tracks a target speed (40 km/h by default) with
 a PI controller on acceleration, slows for curves, follows vehicles ahead at a time gap, stops for
 pedestrians and vehicles in its path (earlier for vehicles turning across it; it creeps past a standing
-vehicle that leaves room), brakes for anything straight ahead of its own heading (after a perturbation
-pushed it off the route), and waits before a junction while another vehicle is inside it
-(``vtg_gym.expert.junctions``). It drives any vehicle: every gain is scaled by the vehicle's spec.
+vehicle that its swept footprint clears), brakes for anyone in the footprint it will sweep along the
+path it actually drives (``vtg_gym.expert.paths``: after a perturbation, or half-way round a turn,
+that is not straight ahead of its heading), yields to vehicles whose way ahead crosses its own by
+stopping outside their swept path, or goes on when it can no longer stop there
+(``vtg_gym.expert.conflicts``), and waits before a junction while a vehicle whose way meets its own is
+inside it (``vtg_gym.expert.junctions``). Should it still stand a while for standing vehicles only,
+each waiting for the other, it creeps on where its own swept path is clear (the deadlock breaker).
+It drives any vehicle: every gain is scaled by the vehicle's spec.
 ``vtg_gym.expert.sb3.ExpertPolicy`` wraps it as a Stable-Baselines3 policy for imitation's DAgger.
 """
 

@@ -9,11 +9,15 @@ import gymnasium as gym
 import numpy as np
 
 from vtg_gym.expert.config import ExpertConfig
+from vtg_gym.expert.conflicts import corridor_hits, yield_limit
 from vtg_gym.expert.lateral import lookahead_distance, point_at, pure_pursuit_angle
 from vtg_gym.expert.longitudinal import SpeedController, curve_speed_limit, route_curvature
-from vtg_gym.expert.junctions import junction_gate, route_junctions
-from vtg_gym.expert.obstacles import heading_box_limit, obstacle_limit
+from vtg_gym.expert.junctions import JunctionSpan, junction_gate, route_junctions
+from vtg_gym.expert.obstacles import NO_LIMIT, ObstacleLimit, combine, obstacle_limit, sweep_limit
+from vtg_gym.expert.paths import arrival_times, ego_size, rollout, route_poses
 from vtg_gym.strict import check_keys
+from vtg_gym.traffic.base import Obstacle
+from vtg_gym.world.collision import CollisionClass
 
 
 @dataclass(frozen=True)
@@ -26,6 +30,9 @@ class ExpertDecision:
     obstacle_distance_m: float
     lookahead_m: float
     steer_angle_rad: float
+    reason: str = ""  # what set the obstacle limit: "path", "sweep", "yield", "gate" or "" (nothing)
+    deadlock_breaker: bool = False  # creeping on out of a standoff (see ExpertConfig.deadlock_wait_s)
+    blocker: Obstacle | None = None  # whom the obstacle limit is for (None: nobody, or the junction gate)
 
 
 class ExpertAgent:
@@ -50,6 +57,8 @@ class ExpertAgent:
         self._curvature = None
         self._speed: SpeedController | None = None
         self._s_rear = 0.0
+        self._standing_s = 0.0
+        self._breaker_left_m = 0.0
         self.last: ExpertDecision | None = None
 
     def reset(self, env: gym.Env) -> None:
@@ -64,7 +73,12 @@ class ExpertAgent:
         self._speed = SpeedController(st.vehicle, cfg.speed_kp_per_s, cfg.speed_ki_per_s2, cfg.integral_limit_m)
         graph = getattr(getattr(base, "town", None), "graph", None)
         self._junctions = route_junctions(st.route, graph) if (cfg.junction_gate and graph is not None) else []
+        self._size = ego_size(st.vehicle)
+        k = np.maximum(self._curvature, 1e-6)
+        self._v_curve = np.maximum(np.sqrt(cfg.max_lateral_accel_m_s2 / k), cfg.min_curve_speed_kmh / 3.6)
         self._s_rear = 0.0
+        self._standing_s = 0.0
+        self._breaker_left_m = 0.0
         self.last = None
 
     def act(self, obs: dict[str, Any] | None = None, info: dict[str, Any] | None = None) -> np.ndarray:
@@ -89,21 +103,83 @@ class ExpertAgent:
         s = st.route_progress_m
         v_curve = curve_speed_limit(route, self._curvature, s, spec.length_m / 2.0, cfg.preview_m,
                                     cfg.max_lateral_accel_m_s2, cfg.min_curve_speed_kmh / 3.6, cfg.comfort_decel_m_s2)
-        ob = obstacle_limit(route, s, v, spec.length_m, spec.width_m, st.obstacles, cfg)
-        box = heading_box_limit(ego.position, ego.yaw, v, spec.length_m, spec.width_m, st.obstacles, cfg)
-        if box.speed_m_s < ob.speed_m_s or box.required_decel_m_s2 > ob.required_decel_m_s2:
-            ob = box if box.speed_m_s <= ob.speed_m_s else type(ob)(ob.speed_m_s, box.required_decel_m_s2,
-                                                                      ob.distance_m, ob.blocker)
-        gate = junction_gate(route, self._junctions, s + spec.length_m / 2.0, st.obstacles, spec.width_m,
-                             cfg.preview_m) if self._junctions and st.obstacles else np.inf
-        if np.isfinite(gate):
-            room = max(gate - cfg.stop_line_m, 0.0)
-            need = v * v / (2.0 * room) if room > 0.1 else 0.0
-            v_gate = float(np.sqrt(2.0 * cfg.comfort_decel_m_s2 * room))
-            if v_gate < ob.speed_m_s:  # brake up to max_gate_decel_m_s2 to wait outside the junction
-                ob = type(ob)(v_gate, max(ob.required_decel_m_s2, min(need, cfg.max_gate_decel_m_s2)), gate, None)
+        length, width = self._size
+        obstacles = st.obstacles
+        # The ego's swept footprint along the path it will drive, and straight along its heading.
+        reach = max(cfg.sweep_min_m, v * cfg.heading_box_s)
+        look = (cfg.lookahead_min_m, cfg.lookahead_gain_s, cfg.lookahead_max_m)
+        sweeps = [rollout(route, rear, ego.yaw, self._s_rear, v, spec.wheelbase_m, spec.max_steer_rad, look, reach)]
+        if v * cfg.heading_box_s > 0.5:
+            ahead = np.linspace(0.0, v * cfg.heading_box_s, 8)
+            sweeps.append((ego.position[:2] + ahead[:, None] * fwd[None, :], np.full(len(ahead), ego.yaw), ahead))
+        sweep = NO_LIMIT
+        for centres, yaws, dist in sweeps:
+            times = arrival_times(dist, v, cfg.arrival_accel_m_s2, cruise)
+            sweep = combine(sweep, sweep_limit(centres, yaws, dist, times, length, width, v, obstacles, cfg))
+
+        # Deadlock breaker: standing a while for standing vehicles only (each waiting for the other), with
+        # its own swept path clear, it creeps on for deadlock_creep_m.
+        self._standing_s = self._standing_s + st.config.dt if v < cfg.standing_speed_m_s else 0.0
+        if self._breaker_left_m > 0.0:
+            self._breaker_left_m -= v * st.config.dt
+        limit, reason = self._limits(route, s, v, cruise, length, width, obstacles)
+        breaker = False
+        if (self._breaker_left_m > 0.0 or self._standing_s >= cfg.deadlock_wait_s) and limit.speed_m_s < 0.5:
+            moving = [o for o in obstacles if not self._may_wait_for_us(o, ego.yaw)]
+            alt, alt_reason = self._limits(route, s, v, cruise, length, width, moving)
+            if alt.speed_m_s > 0.5 and sweep.speed_m_s > 0.5:
+                if self._breaker_left_m <= 0.0:
+                    self._breaker_left_m = cfg.deadlock_creep_m
+                breaker = True
+                creep = ObstacleLimit(cfg.creep_speed_kmh / 3.6, 0.0, np.inf, None)
+                limit, reason = combine(alt, creep), alt_reason
+        if not breaker:
+            self._breaker_left_m = 0.0
+        if sweep.speed_m_s < limit.speed_m_s:
+            reason = "sweep"
+        ob = combine(limit, sweep)
         target = min(cruise, v_curve, ob.speed_m_s)
         need = ob.required_decel_m_s2 if ob.required_decel_m_s2 > cfg.comfort_decel_m_s2 else 0.0
         throttle, brake = self._speed.control(target, v, st.config.dt, min_decel=need)
-        self.last = ExpertDecision(target, v_curve, ob.speed_m_s, ob.distance_m, ld, delta)
+        self.last = ExpertDecision(target, v_curve, ob.speed_m_s, ob.distance_m, ld, delta,
+                                   reason if np.isfinite(ob.speed_m_s) else "", breaker, ob.blocker)
         return np.array([steer, throttle, brake], dtype=np.float32)
+
+    def _may_wait_for_us(self, ob: Obstacle, ego_yaw: float) -> bool:
+        """A standing vehicle not going our way (not a queue ahead of us): it may be waiting for us."""
+        cfg = self.config
+        return (ob.kind == CollisionClass.VEHICLE and float(np.hypot(*ob.velocity)) < cfg.standing_speed_m_s
+                and np.cos(ob.yaw - ego_yaw) < np.cos(np.radians(cfg.crossing_angle_deg)))
+
+    def _limits(self, route, s: float, v: float, cruise: float, length: float, width: float,
+                obstacles: list[Obstacle]) -> tuple[ObstacleLimit, str]:
+        """The limit from the road users in the route's corridor, from yielding to vehicles whose way
+        crosses the route, and from the junction gate; and which of them set it."""
+        cfg = self.config
+        ob = obstacle_limit(route, s, v, length, width, obstacles, cfg, v_cap_m_s=cruise)
+        reason = "path" if np.isfinite(ob.speed_m_s) else ""
+        centres, yaws, dist = route_poses(route, s, cfg.conflict_window_m)
+        i0 = int(np.searchsorted(route.s, s))
+        v_cap = np.minimum(self._v_curve[i0:i0 + len(dist)], cruise)
+        yl = yield_limit(centres, yaws, dist, v_cap, v, length / 2, width / 2, obstacles, cfg)
+        if yl.speed_m_s < ob.speed_m_s:
+            reason = "yield"
+        ob = combine(ob, yl)
+        if self._junctions and obstacles:
+            def crosses(other: Obstacle, span: JunctionSpan) -> bool:
+                c, y, _ = route_poses(route, span.s_start - length / 2, span.s_end - span.s_start + length)
+                hit = corridor_hits(np.asarray(other.path, float), other.width / 2 + cfg.conflict_margin_m,
+                                    c, y, length / 2, width / 2)
+                return bool(hit.any())
+
+            gate = junction_gate(route, self._junctions, s + length / 2.0, obstacles, width, cfg.preview_m,
+                                 crosses=crosses)
+            if np.isfinite(gate):
+                room = max(gate - cfg.stop_line_m, 0.0)
+                need = v * v / (2.0 * room) if room > 0.1 else 0.0
+                v_gate = float(np.sqrt(2.0 * cfg.comfort_decel_m_s2 * room))
+                if v_gate < ob.speed_m_s:  # brake up to max_gate_decel_m_s2 to wait outside the junction
+                    ob = ObstacleLimit(v_gate, max(ob.required_decel_m_s2, min(need, cfg.max_gate_decel_m_s2)), gate,
+                                       None)
+                    reason = "gate"
+        return ob, reason

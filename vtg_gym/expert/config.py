@@ -14,7 +14,12 @@ class ExpertConfig:
         axle, ``clip(min + gain * speed, min, max)`` [m, s, m].
     yaw_damping: steering correction per radian of difference between the pure-pursuit angle and the
         angle the measured yaw rate implies (``atan(yaw_rate * wheelbase / speed)``); it damps
-        fishtailing after a perturbation, most of all on the short motorcycle [-].
+        fishtailing after a perturbation, most of all on the short motorcycle, and counter-steers a
+        perturbation as soon as it turns the vehicle: after the strongest one (half of full lock for
+        1 s at 40 km/h, straight road) the motorcycle strays 1.5 m from its lane centre at 1.25 and
+        2.1 m (over the kerb, into the lamps) at 0.7, the car 0.6 m and 0.8 m. Up to 1.25 the
+        steering in normal driving is as smooth as at 0.7; from 1.5 on it starts ringing at the 15 Hz
+        control rate [-].
     max_lateral_accel_m_s2: speed in curves is limited to ``sqrt(a_lat / curvature)`` [m/s^2].
     min_curve_speed_kmh: never plan slower than this for a curve alone [km/h].
     curvature_window_m: curvature is the heading change over this arc length, centred [m].
@@ -34,9 +39,26 @@ class ExpertConfig:
     junction_gate: wait before a junction while another vehicle is inside it (see
         ``vtg_gym.expert.junctions``); stop_line_m: where to wait, before the route's connector [m];
         max_gate_decel_m_s2: the hardest braking used to stop there [m/s^2].
-    heading_box_s, heading_box_margin_m: a safety box straight ahead along the ego's own heading (not the
-        route), ``max(5 m, speed * heading_box_s)`` long and ``width / 2 + margin`` wide: anything in it
-        is braked for, which covers a perturbation that has pushed the ego off its route [s, m].
+    heading_box_s, heading_box_margin_m, sweep_min_m, sweep_time_margin_s: the ego's own swept footprint,
+        grown by ``heading_box_margin_m`` on every side, along the path it will drive (``paths.rollout``:
+        pure pursuit from where it is, which after a perturbation or half-way round a turn is not its
+        heading) for ``max(sweep_min_m, speed * heading_box_s)``, and straight along its heading for
+        ``speed * heading_box_s``: anyone it would overlap there (where they will be when the ego gets
+        there, or ``sweep_time_margin_s`` earlier) is stopped for ``stop_gap_m / 2`` short [s, m, m, s].
+    standing_speed_m_s: a road user slower than this stands still [m/s].
+    arrival_accel_m_s2: the ego's acceleration assumed when timing where it will be (from a stop it
+        gets somewhere much sooner than distance / speed) [m/s^2].
+    conflict_window_m, conflict_margin_m, conflict_zone_cap_m, conflict_time_margin_s, other_accel_m_s2,
+        yield_gap_m: right of way against vehicles whose way ahead is known (``Obstacle.path``; see
+        ``vtg_gym.expert.conflicts``): how far along the route conflicts are looked for; the margin
+        added to the other's half width around its path; the longest stretch of a zone that counts (a
+        merge); the time margin between the two passing a zone; the acceleration assumed for the other
+        entering it; and how far short of a zone the ego stops when it yields [m, m, m, s, m/s^2, m].
+    deadlock_wait_s, deadlock_creep_m: the deadlock breaker: after standing ``deadlock_wait_s`` for
+        standing vehicles only that are not going its way (each waiting for the other; a queue ahead
+        is not a deadlock), with its own swept path clear, the ego creeps on at ``creep_speed_kmh`` for
+        ``deadlock_creep_m``, braking for those vehicles only where its swept footprint meets them
+        (pedestrians and moving vehicles count as always) [s, m].
     time_gap_s: extra following distance per m/s of the lead vehicle's speed [s].
     corridor_margin_m: an obstacle is in the path when its footprint comes within half the ego width
         plus this margin of the route's centre line [m].
@@ -49,7 +71,7 @@ class ExpertConfig:
     lookahead_min_m: float = 3.0
     lookahead_gain_s: float = 0.45
     lookahead_max_m: float = 9.0
-    yaw_damping: float = 0.7
+    yaw_damping: float = 1.25
     max_lateral_accel_m_s2: float = 2.0
     min_curve_speed_kmh: float = 12.0
     curvature_window_m: float = 3.0
@@ -68,6 +90,18 @@ class ExpertConfig:
     max_gate_decel_m_s2: float = 6.0
     heading_box_s: float = 1.5
     heading_box_margin_m: float = 0.3
+    sweep_min_m: float = 6.0
+    sweep_time_margin_s: float = 0.5
+    standing_speed_m_s: float = 0.3
+    arrival_accel_m_s2: float = 2.0
+    conflict_window_m: float = 40.0
+    conflict_margin_m: float = 0.6
+    conflict_zone_cap_m: float = 6.0
+    conflict_time_margin_s: float = 1.5
+    other_accel_m_s2: float = 1.5
+    yield_gap_m: float = 1.0
+    deadlock_wait_s: float = 5.0
+    deadlock_creep_m: float = 6.0
     crossing_angle_deg: float = 25.0
     corridor_margin_m: float = 0.6
     pedestrian_margin_m: float = 1.0
@@ -76,7 +110,8 @@ class ExpertConfig:
 
     def __post_init__(self) -> None:
         for name in ("lookahead_min_m", "lookahead_max_m", "max_lateral_accel_m_s2", "curvature_window_m",
-                     "preview_m", "comfort_decel_m_s2", "prediction_step_s"):
+                     "preview_m", "comfort_decel_m_s2", "prediction_step_s", "sweep_min_m", "arrival_accel_m_s2",
+                     "conflict_window_m", "other_accel_m_s2", "deadlock_wait_s", "deadlock_creep_m"):
             if getattr(self, name) <= 0:
                 raise ValueError(f"ExpertConfig.{name} must be positive, got {getattr(self, name)}")
         if self.lookahead_max_m < self.lookahead_min_m:

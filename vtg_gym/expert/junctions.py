@@ -4,13 +4,15 @@ Traffic vehicles never drive into anything in their path, the ego included (``vt
 ego that stops *inside* a junction, in the swept path of a vehicle turning across it, is waited for by
 that vehicle while it waits for the vehicle: both stand still until the time limit. So before entering
 a junction the expert looks at the junction's area (the circle through its connectors' ends): while a
-vehicle that is not simply driving ahead of us on our own route is inside it, the expert stops
-``stop_line_m`` before the route's connector and lets it clear the junction first.
+vehicle that is not simply driving ahead of us on our own route is inside it (and, when its way
+ahead is known, whose way meets ours in the junction), the expert stops ``stop_line_m`` before the
+route's connector and lets it clear the junction first.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Callable
 
 import numpy as np
 
@@ -45,8 +47,11 @@ def route_junctions(route: Route, graph) -> list[JunctionSpan]:
 
 
 def junction_gate(route: Route, spans: list[JunctionSpan], s_front: float, obstacles: list[Obstacle],
-                  ego_width: float, preview_m: float, inner_margin_m: float = 0.5) -> float:
-    """Distance [m] from the front bumper to where the ego must wait, or inf if the way is clear."""
+                  ego_width: float, preview_m: float, inner_margin_m: float = 0.5,
+                  crosses: Callable[[Obstacle, JunctionSpan], bool] | None = None) -> float:
+    """Distance [m] from the front bumper to where the ego must wait, or inf if the way is clear.
+    ``crosses(vehicle, span)``, if given, says whether a vehicle whose way ahead is known
+    (``Obstacle.path``) comes into the ego's way through that junction: only those are waited for."""
     for span in spans:
         if span.s_end < s_front:
             continue  # behind us
@@ -58,6 +63,8 @@ def junction_gate(route: Route, spans: list[JunctionSpan], s_front: float, obsta
             pos = np.asarray(ob.position, float)
             if np.linalg.norm(pos - span.centre) > span.radius - inner_margin_m:
                 continue
+            if crosses is not None and len(ob.path) >= 2 and not crosses(ob, span):
+                continue  # its way through the junction stays clear of ours
             # a vehicle ahead on our own route, going our way, is followed, not waited for
             lo = int(np.searchsorted(route.s, s_front))
             hi = int(np.searchsorted(route.s, span.s_end + 15.0))

@@ -1,13 +1,18 @@
 """Other road users in the expert's path: whom to follow, whom to stop for.
 
 The path is a corridor along the route ahead of the ego: an obstacle is *in* it when its footprint
-comes within ``ego_width / 2 + margin`` of the route's centre line. Each obstacle is extrapolated at
-constant velocity over a short horizon, so a pedestrian stepping onto the road or a vehicle crossing a
-junction is seen before it gets there; it counts only if it occupies the path around the time the ego
-would reach that spot. The answer is a speed limit: follow a vehicle already in the path at a time
-gap, and stop ``stop_gap_m`` short of anything else (``crossing_gap_m`` more for a vehicle turning across
-the path; a standing vehicle that leaves ``creep_clearance_m`` beside the ego is passed at creep speed).
-``heading_box_limit`` adds a box along the ego's own heading, for when noise has pushed it off route.
+comes within ``ego_width / 2 + margin`` of the route's centre line (a person standing still, e.g.
+waiting at the kerb, gets no extra pedestrian margin). Each obstacle is predicted over a short
+horizon -- along its ``Obstacle.path`` when the traffic tells it, else at constant velocity -- so a
+pedestrian stepping onto the road is seen before it gets there; it counts only if it occupies the path
+around the time the ego would reach that spot (accelerating, from a stop: ``arrival_accel_m_s2``). A
+vehicle whose way ahead is known counts here only while it is in the path: where its way will cross
+the ego's is ``vtg_gym.expert.conflicts``'. The answer is a speed limit: follow a vehicle already in
+the path at a time gap, and stop ``stop_gap_m`` short of anything else (``crossing_gap_m`` more for a
+vehicle turning across the path; a standing vehicle that the ego's footprint, swept along the route,
+clears by ``creep_clearance_m`` is passed at creep speed).
+``sweep_limit`` adds the ego's own swept footprint along the path it will actually drive (off the
+route after a perturbation, or half-way round a turn).
 """
 
 from __future__ import annotations
@@ -17,7 +22,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from vtg_gym.expert.config import ExpertConfig
+from vtg_gym.expert.paths import arrival_times, first_hit, predict, route_poses, within_reach
 from vtg_gym.routing.route import Route
+from vtg_gym.traffic import obb
 from vtg_gym.traffic.base import Obstacle
 from vtg_gym.world.collision import CollisionClass
 
@@ -35,37 +42,48 @@ class ObstacleLimit:
 NO_LIMIT = ObstacleLimit(np.inf, 0.0, np.inf, None)
 
 
-def heading_box_limit(ego_xy: np.ndarray, ego_yaw: float, ego_speed: float, ego_length: float, ego_width: float,
-                      obstacles: list[Obstacle], cfg: ExpertConfig) -> ObstacleLimit:
-    """The limit from the safety box straight ahead of the ego along its own heading (see
-    ``ExpertConfig.heading_box_s``): stop ``stop_gap_m / 2`` short of anything inside it."""
-    if not obstacles:
+def sweep_limit(centres: np.ndarray, yaws: np.ndarray, dist: np.ndarray, times: np.ndarray, ego_length: float,
+                ego_width: float, ego_speed: float, obstacles: list[Obstacle], cfg: ExpertConfig) -> ObstacleLimit:
+    """The limit from the ego's own swept footprint along poses ``centres``/``yaws`` that it reaches
+    after ``dist`` [m] at ``times`` [s] (its intended path, see ``paths.rollout``): stop
+    ``stop_gap_m / 2`` short of the first pose whose footprint, grown by ``heading_box_margin_m``,
+    overlaps anyone where they will be then."""
+    m = cfg.heading_box_margin_m
+    k, ob = first_hit(centres, yaws, ego_length / 2 + m, ego_width / 2 + m, obstacles, times,
+                      cfg.sweep_time_margin_s)
+    if k < 0:
         return NO_LIMIT
-    fwd = np.array([np.cos(ego_yaw), np.sin(ego_yaw)])
-    left = np.array([-fwd[1], fwd[0]])
-    front = np.asarray(ego_xy, float)[:2] + fwd * ego_length / 2.0
-    length = max(5.0, ego_speed * cfg.heading_box_s)
-    best = NO_LIMIT
-    for ob in obstacles:
-        rel = np.asarray(ob.position, float) - front
-        along, lateral = float(rel @ fwd), float(rel @ left)
-        rel_yaw = ob.yaw - ego_yaw
-        lat_ext = ob.length / 2 * abs(np.sin(rel_yaw)) + ob.width / 2 * abs(np.cos(rel_yaw))
-        lon_ext = ob.length / 2 * abs(np.cos(rel_yaw)) + ob.width / 2 * abs(np.sin(rel_yaw))
-        dist = along - lon_ext
-        if dist < -0.5 or dist > length or abs(lateral) - lat_ext > ego_width / 2 + cfg.heading_box_margin_m:
-            continue
-        room = max(dist - cfg.stop_gap_m / 2.0, 0.0)
-        v = float(np.sqrt(2.0 * cfg.comfort_decel_m_s2 * room))
-        need = ego_speed ** 2 / (2.0 * room) if room > 0.1 else (50.0 if ego_speed > 0.1 else 0.0)
-        if v < best.speed_m_s:
-            best = ObstacleLimit(v, max(need, best.required_decel_m_s2), dist, ob)
-    return best
+    d = float(dist[max(k - 1, 0)])  # how far the ego can go before it touches
+    room = max(d - cfg.stop_gap_m / 2.0, 0.0)
+    v = float(np.sqrt(2.0 * cfg.comfort_decel_m_s2 * room))
+    need = ego_speed ** 2 / (2.0 * room) if room > 0.1 else (50.0 if ego_speed > 0.1 else 0.0)
+    return ObstacleLimit(v, need, d, ob)
+
+
+def combine(a: ObstacleLimit, b: ObstacleLimit) -> ObstacleLimit:
+    """The stricter of two limits (the lower speed, with its distance and blocker) and the harder braking."""
+    low = a if a.speed_m_s <= b.speed_m_s else b
+    return ObstacleLimit(low.speed_m_s, max(a.required_decel_m_s2, b.required_decel_m_s2), low.distance_m, low.blocker)
+
+
+def _creep_clear(route: Route, s_ego: float, ego_length: float, ego_width: float, ob: Obstacle,
+                 clearance: float, beyond_m: float) -> bool:
+    """Whether the ego's footprint, grown by ``clearance``, swept along the route from ``s_ego`` until
+    its rear is ``beyond_m`` past its front now, stays clear of the (standing) obstacle's footprint."""
+    centres, yaws, _ = route_poses(route, s_ego, beyond_m + ego_length)
+    n = len(yaws)
+    hit = obb.overlap(centres, yaws, np.full(n, ego_length / 2 + clearance), np.full(n, ego_width / 2 + clearance),
+                      np.asarray(ob.position, float)[None, :], np.full(n, ob.yaw), np.full(n, ob.length / 2),
+                      np.full(n, ob.width / 2))
+    return not hit.any()
 
 
 def obstacle_limit(route: Route, s_ego: float, ego_speed: float, ego_length: float, ego_width: float,
-                   obstacles: list[Obstacle], cfg: ExpertConfig) -> ObstacleLimit:
-    """The speed limit [m/s] that the obstacles impose on an ego at route arc length ``s_ego``."""
+                   obstacles: list[Obstacle], cfg: ExpertConfig, v_cap_m_s: float = np.inf) -> ObstacleLimit:
+    """The speed limit [m/s] that the obstacles impose on an ego at route arc length ``s_ego``.
+    ``v_cap_m_s``: the fastest the ego will go (for when it gets somewhere: it accelerates at
+    ``arrival_accel_m_s2`` up to that). Vehicles with a known way ahead (``Obstacle.path``) count here
+    only while they are in the path; where their way will cross the ego's is ``conflicts.yield_limit``'s."""
     if not obstacles:
         return NO_LIMIT
     front = s_ego + ego_length / 2.0
@@ -76,25 +94,26 @@ def obstacle_limit(route: Route, s_ego: float, ego_speed: float, ego_length: flo
     pts, yaw, s = route.xy[lo:hi], route.yaw[lo:hi], route.s[lo:hi]
     tangent = np.stack([np.cos(yaw), np.sin(yaw)], 1)
     times = np.arange(0.0, cfg.prediction_horizon_s + 1e-9, cfg.prediction_step_s)
-    reach = cfg.preview_m + 10.0 + 15.0 * cfg.prediction_horizon_s
-    ego_xy = route.xy[min(lo, len(route.xy) - 1)]
     best = NO_LIMIT
-    for ob in obstacles:
-        pos, vel = np.asarray(ob.position, float), np.asarray(ob.velocity, float)
-        if np.linalg.norm(pos - ego_xy) > reach:
-            continue
-        centres = pos[None, :] + times[:, None] * vel[None, :]  # J x 2
+    grow = ego_width / 2.0 + cfg.corridor_margin_m + cfg.pedestrian_margin_m
+    for ob in within_reach(obstacles, pts.min(axis=0) - grow, pts.max(axis=0) + grow, cfg.prediction_horizon_s):
+        vel = np.asarray(ob.velocity, float)
+        centres, ob_yaw = predict(ob, times)  # J x 2, J
         d = np.linalg.norm(centres[:, None, :] - pts[None, :, :], axis=2)  # J x M
         near = np.argmin(d, axis=1)
         rel = centres - pts[near]
         t_near = tangent[near]
         lateral = np.abs(t_near[:, 0] * rel[:, 1] - t_near[:, 1] * rel[:, 0])
         along = t_near[:, 0] * rel[:, 0] + t_near[:, 1] * rel[:, 1]
-        heading = ob.yaw - yaw[near]
+        heading = ob_yaw - yaw[near]
         half_l, half_w = ob.length / 2.0, ob.width / 2.0
         lat_extent = half_l * np.abs(np.sin(heading)) + half_w * np.abs(np.cos(heading))
         lon_extent = half_l * np.abs(np.cos(heading)) + half_w * np.abs(np.sin(heading))
-        margin = cfg.corridor_margin_m + (cfg.pedestrian_margin_m if ob.kind == CollisionClass.PEDESTRIAN else 0.0)
+        speed = float(np.hypot(*vel))
+        walking = ob.kind == CollisionClass.PEDESTRIAN and speed >= cfg.standing_speed_m_s
+        # A person standing still (at the kerb, waiting for us to pass) gets no extra margin: walkers
+        # step out only where we can still stop, and then they move.
+        margin = cfg.corridor_margin_m + (cfg.pedestrian_margin_m if walking else 0.0)
         # Outside the window's ends the nearest point is an end point: only count what lies beside the window.
         inside = (lateral - lat_extent < ego_width / 2.0 + margin) & (np.abs(along) < lon_extent + 1.0)
         if not inside.any():
@@ -107,9 +126,11 @@ def obstacle_limit(route: Route, s_ego: float, ego_speed: float, ego_length: flo
         if inside[0]:  # in the path now: follow it (or stop behind it)
             if gap[0] < -0.5:
                 continue  # beside or behind the front bumper: not ahead of us
-            standing = float(np.hypot(*vel)) < 0.3
+            standing = speed < cfg.standing_speed_m_s
             clearance = lateral[0] - lat_extent[0] - ego_width / 2.0
-            if standing and ob.kind == CollisionClass.VEHICLE and clearance > cfg.creep_clearance_m:
+            if (standing and ob.kind == CollisionClass.VEHICLE and clearance > cfg.creep_clearance_m
+                    and _creep_clear(route, s_ego, ego_length, ego_width, ob, cfg.creep_clearance_m,
+                                     float(gap[0]) + lon_extent[0] * 2.0)):
                 v = cfg.creep_speed_kmh / 3.6  # room to pass beside it: creep by rather than wait for it
                 if v < best.speed_m_s:
                     best = ObstacleLimit(v, best.required_decel_m_s2, float(gap[0]), ob)
@@ -123,11 +144,13 @@ def obstacle_limit(route: Route, s_ego: float, ego_speed: float, ego_length: flo
                 v = v_lead * float(np.clip((dist - stop_gap) / max(want_gap - stop_gap, 1e-3), 0.0, 1.0))
             closing = max(ego_speed - v_lead, 0.0)
         else:  # will enter the path: count it if it is there about when we would be
+            if ob.kind == CollisionClass.VEHICLE and len(ob.path) >= 2:
+                continue  # its way is known: conflicts.yield_limit decides who goes first
             dist = float(gap[j_in])
             if dist < -0.5:
                 continue
             t_in = times[j_in]
-            t_ego = dist / max(ego_speed, 1.0)
+            t_ego = float(arrival_times(np.array([max(dist, 0.0)]), ego_speed, cfg.arrival_accel_m_s2, v_cap_m_s)[0])
             still_in = inside[j_in:]
             t_out = times[j_in + int(np.argmin(still_in))] if not still_in.all() else np.inf
             if t_in > t_ego + 1.0 or t_out < t_ego - 1.0:

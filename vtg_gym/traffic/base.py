@@ -20,6 +20,10 @@ class Obstacle:
     velocity: tuple[float, float]  # [m/s]
     length: float  # along yaw [m]
     width: float  # [m]
+    #: Where its centre will drive next, as (x, y) points along its lane plan from its centre [m], up to
+    #: where it must stop (a junction connector it holds no grant for, a crossing in use) or its look-ahead;
+    #: () when unknown (pedestrians, scripted traffic): then only its velocity tells where it goes.
+    path: tuple[tuple[float, float], ...] = ()
 
 
 class TrafficContext(Protocol):
@@ -32,6 +36,10 @@ class Traffic(Protocol):
     """Other road users. ``body_classes`` maps each PyBullet body it owns to its collision class."""
 
     body_classes: dict[int, CollisionClass]
+
+    def set_ego_vehicle(self, spec) -> None:
+        """Learn the ego's ``VehicleSpec`` (called once by the world, before any reset), e.g. to keep
+        gaps to its real footprint."""
 
     def reset(self, rng: np.random.Generator, ego_xy: np.ndarray, ego_yaw: float, ego_path: np.ndarray) -> None:
         """Respawn everyone for a new episode; nothing inside the ego or on ``ego_path`` (its first 2 s)."""
@@ -51,6 +59,9 @@ class EmptyTraffic:
 
     def __init__(self, client: int, town, density: float = 0.0):
         self.body_classes: dict[int, CollisionClass] = {}
+
+    def set_ego_vehicle(self, spec) -> None:
+        pass
 
     def reset(self, rng, ego_xy, ego_yaw, ego_path) -> None:
         pass

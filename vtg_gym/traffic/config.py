@@ -163,7 +163,11 @@ class DynamicTrafficConfig:
 
     vehicles_per_km, pedestrians_per_km: agents per km of road at density 1 [1/km].
     ego_length_m, ego_width_m: the footprint that traffic keeps its gap to, centred on the ego's
-        origin; covers the car (4.5 x 1.8 m) and the motorcycle [m].
+        origin, while the ego's vehicle is unknown; covers the car (4.5 x 1.8 m) and the motorcycle.
+        The env tells the traffic its vehicle (``DynamicTraffic.set_ego_vehicle``), and then the
+        vehicle's own body-and-wheels rectangle is used: 4.5 x 1.8 m for the car, 2.2 x 1.04 m for
+        the motorcycle (a generous box round a small ego makes a vehicle turning past it wait for
+        it while it waits for the vehicle) [m].
     view_half_angle_rad, view_far_m, view_back_m: agents outside this wedge are hidden from the
         renderer (alpha 0): its apex is ``view_back_m`` behind the ego, which contains the front
         camera's wedge (and the chase camera's), its half angle the camera's 45 degrees plus a margin

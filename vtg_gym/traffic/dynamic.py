@@ -26,12 +26,16 @@ from vtg_gym.traffic.bodies import PARK_XY, AgentBodies
 from vtg_gym.traffic.config import DynamicTrafficConfig, PedestrianBehaviour
 from vtg_gym.traffic.junctions import connector_geometry
 from vtg_gym.traffic.network import LaneNetwork
+from vtg_gym.traffic.obb import vehicle_footprint
 from vtg_gym.traffic.pedestrians import Crowd, Mode
 from vtg_gym.traffic.sidewalks import SidewalkNetwork
 from vtg_gym.traffic.vehicles import VehicleFleet
 from vtg_gym.world.collision import CollisionClass
 
 EGO_LANE_MAX_OFFSET_M = 2.5
+PATH_LENGTH_M = 40.0  # how far ahead a vehicle's ``Obstacle.path`` reaches [m]
+PATH_STEP_M = 1.0  # spacing of its points [m]
+
 
 
 @lru_cache(maxsize=8)
@@ -67,6 +71,12 @@ class DynamicTraffic:
             self.body_classes[body] = CollisionClass.VEHICLE if k < n_veh else CollisionClass.PEDESTRIAN
         self._radius = np.array([3.0] * n_veh + [1.0] * n_ped)
         self._ego = obb.Footprints.empty()
+        self.ego_length_m, self.ego_width_m = cfg.ego_length_m, cfg.ego_width_m
+
+    def set_ego_vehicle(self, spec) -> None:
+        """Keep the gaps to the ego's own footprint (``vehicle_footprint(spec)``) rather than the
+        generic ``DynamicTrafficConfig.ego_length_m`` x ``ego_width_m``; the world calls this once."""
+        self.ego_length_m, self.ego_width_m = vehicle_footprint(spec)
 
     # -- Traffic protocol ----------------------------------------------------------------------------
     def reset(self, rng: np.random.Generator, ego_xy: np.ndarray, ego_yaw: float, ego_path: np.ndarray) -> None:
@@ -90,10 +100,12 @@ class DynamicTraffic:
     def obstacles(self) -> list[Obstacle]:
         out = []
         f = self.fleet
-        for i in np.flatnonzero(f.active):
+        paths = f.paths(PATH_LENGTH_M, PATH_STEP_M)
+        for k, i in enumerate(np.flatnonzero(f.active)):
             c, s = np.cos(f.yaw[i]), np.sin(f.yaw[i])
             out.append(Obstacle(CollisionClass.VEHICLE, (float(f.xy[i, 0]), float(f.xy[i, 1])), float(f.yaw[i]),
-                                (float(c * f.v[i]), float(s * f.v[i])), float(f.length[i]), float(f.width[i])))
+                                (float(c * f.v[i]), float(s * f.v[i])), float(f.length[i]), float(f.width[i]),
+                                tuple(map(tuple, paths[k].tolist()))))
         w = self.crowd
         for i in np.flatnonzero(w.active):
             out.append(Obstacle(CollisionClass.PEDESTRIAN, (float(w.xy[i, 0]), float(w.xy[i, 1])), float(w.yaw[i]),
@@ -108,7 +120,7 @@ class DynamicTraffic:
     def _ego_footprint(self, xy, yaw: float, speed: float) -> obb.Footprints:
         xy = np.asarray(xy, dtype=float)[:2]
         v = np.array([np.cos(yaw), np.sin(yaw)]) * speed
-        self._ego = obb.Footprints(xy, yaw, self.cfg.ego_length_m / 2, self.cfg.ego_width_m / 2, v)
+        self._ego = obb.Footprints(xy, yaw, self.ego_length_m / 2, self.ego_width_m / 2, v)
         return self._ego
 
     def _ego_lane(self, xy, yaw: float) -> tuple[int, float] | None:

@@ -13,12 +13,16 @@ A vehicle first in line on its lane asks for its next connector when it comes ne
 Requests are served in the order they were made (ties by vehicle index): a request is granted when
 no vehicle holding a conflicting connector is still in the conflict zone, no earlier waiting
 request conflicts with it, its exit lane has room for the vehicle (no blocking of the junction)
-and the ego vehicle is not in its way. Without a grant, a vehicle stops at the stop line.
+and the ego vehicle is not in its way. The ego takes no part in the reservations, but it counts as
+holding every connector it is on (while it is in a conflict zone of it) or will enter within a few
+seconds (``vehicles.EGO_LOOKAHEAD_STEPS_S``): a vehicle that entered a junction across an ego's way
+would have to stop in it for the ego, and the ego perhaps for it. Without a grant, a vehicle stops
+at the stop line.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from functools import lru_cache
 
 import numpy as np
@@ -44,12 +48,15 @@ class ConnectorGeometry:
     zone_end: (n_lanes, n_lanes) progress bound described in the module docstring, -inf where the
         pair does not conflict (or is not a pair of connectors of one junction).
     release: progress along a connector after which its vehicle conflicts with nothing [m].
-    path: per connector, its extended centre line sampled every ``STEP_M`` (for the ego test).
+    path: per connector, its extended centre line sampled every ``STEP_M`` (for the ego test);
+        path_s and path_yaw: the progress (as in ``zone_end``) and heading of each of its points.
     """
 
     zone_end: np.ndarray
     release: np.ndarray
     path: dict[int, np.ndarray]
+    path_s: dict[int, np.ndarray] = field(default_factory=dict)  # progress of each path point [m]
+    path_yaw: dict[int, np.ndarray] = field(default_factory=dict)  # heading at each path point [rad]
 
     def conflicts(self, a: int, b: int) -> bool:
         return bool(np.isfinite(self.zone_end[a, b]))
@@ -85,12 +92,12 @@ def connector_geometry(town: Town) -> ConnectorGeometry:
     g = town.graph
     m = len(g.lanes)
     conns = [lane.id for lane in g.lanes if lane.kind == "junction"]
-    feet, swept, paths, progs = {}, {}, {}, {}
+    feet, swept, paths, progs, yaws = {}, {}, {}, {}, {}
     for c in conns:
         xy, yaw, prog = _extended_path(town, c)
         corners = obb.corners(xy, yaw, np.full(len(xy), SWEPT_HALF_LENGTH_M), np.full(len(xy), SWEPT_HALF_WIDTH_M))
         polys = shapely.polygons(corners)
-        feet[c], swept[c], paths[c], progs[c] = polys, shapely.union_all(polys), xy, prog
+        feet[c], swept[c], paths[c], progs[c], yaws[c] = polys, shapely.union_all(polys), xy, prog, yaw
     zone_end = np.full((m, m), -np.inf)
     by_node: dict[str, list[int]] = {}
     for c in conns:
@@ -107,7 +114,7 @@ def connector_geometry(town: Town) -> ConnectorGeometry:
     for c in conns:
         row = zone_end[c]
         release[c] = max(float(row[np.isfinite(row)].max()) if np.isfinite(row).any() else 0.0, g.lanes[c].length)
-    return ConnectorGeometry(zone_end, release, paths)
+    return ConnectorGeometry(zone_end, release, paths, progs, yaws)
 
 
 def waiting_overlaps(town: Town, stop_margin_m: float = 0.5) -> list[tuple[int, int]]:

@@ -77,6 +77,14 @@ class Footprints:
                               self.half_l[:, None], self.half_w[:, None])
 
 
+def vehicle_footprint(spec) -> tuple[float, float]:
+    """Length and width [m] of the rectangle that holds a vehicle's body and its wheels (a
+    ``VehicleSpec``: the motorcycle's 0.9 m track with 0.14 m tyres is wider than its 0.8 m body)."""
+    length = max(spec.length_m, spec.wheelbase_m + 2.0 * spec.wheel_radius_m)
+    width = max(spec.width_m, spec.track_m + spec.wheel_width_m)
+    return float(length), float(width)
+
+
 def _vector(x, n: int) -> np.ndarray:
     a = np.asarray(x, dtype=float)
     return a.reshape(n) if a.size == n and a.ndim <= 1 else np.full(n, float(a))

@@ -28,6 +28,9 @@ from vtg_gym.traffic.network import LaneNetwork
 PLAN = 4  # lanes in a vehicle's plan
 EGO_NEAR_JUNCTION_M = 45.0  # the ego can be in a connector's way only this close to its junction [m]
 EGO_LOOKAHEAD_STEPS_S = (0.0, 0.75, 1.5, 2.25, 3.0)  # times at which the ego's predicted footprint is tested [s]
+EGO_START_ACCEL_M_S2 = 1.0  # how fast a slow or standing ego may get going, for where it can be within 3 s [m/s^2]
+EGO_ON_CONNECTOR_M = 1.5  # the ego is on a connector when its centre is this close to the connector's path [m]
+EGO_ON_CONNECTOR_RAD = 0.7  # ... and its heading this close to the path's [rad]
 
 
 class VehicleFleet:
@@ -53,8 +56,13 @@ class VehicleFleet:
         self._steps = np.arange(k) * behaviour.lookahead_step_m
         self.rng = np.random.default_rng(0)
         self._blocked = np.zeros(len(net.length), dtype=bool)
+        self.stop_gap = np.full(n, np.inf)  # front to the nearest virtual stopped leader, after the last tick [m]
         nodes = net.town.spec.nodes
         self._node_xy = np.array([nodes[name] for name in net.node], dtype=float)
+        self._connectors_at: dict[str, list[int]] = {}
+        for lane in np.flatnonzero(net.is_connector):
+            self._connectors_at.setdefault(net.node[lane], []).append(int(lane))
+        self._junction_xy = {name: np.asarray(nodes[name], dtype=float) for name in self._connectors_at}
 
     # -- episode -----------------------------------------------------------------------------------
     def reset(self, rng: np.random.Generator, ego: obb.Footprints, ego_path: np.ndarray, spawn: SpawnRules,
@@ -99,7 +107,7 @@ class VehicleFleet:
                 break
         self._update_pose()
         # Start no faster than each vehicle can stop for what is ahead of it.
-        gap, _, _, _ = self._leaders(ego, obb.Footprints.empty(), [])
+        gap, _, _, self.stop_gap = self._leaders(ego, obb.Footprints.empty(), [])
         b = self.cfg.comfort_decel_m_s2
         self.v = np.minimum(self.v, np.sqrt(2.0 * b * np.maximum(gap - self.cfg.min_gap_m, 0.0)))
         self.v[~self.active] = 0.0
@@ -130,6 +138,22 @@ class VehicleFleet:
         heading = np.stack([np.cos(self.yaw[a]), np.sin(self.yaw[a])], axis=1)
         return obb.Footprints(self.xy[a], self.yaw[a], self.length[a] / 2, self.width[a] / 2,
                               heading * self.v[a, None])
+
+    def paths(self, length_m: float, step_m: float) -> list[np.ndarray]:
+        """Per active vehicle (in the order of ``footprints``), its centre's way ahead along its plan:
+        points every ``step_m`` from its centre, up to ``length_m`` or to where its front must stop
+        (a virtual stopped leader: a connector it holds no grant for, a crossing in use) [m]."""
+        act = np.flatnonzero(self.active)
+        if len(act) == 0:
+            return []
+        cum = self._cumulative()[act]
+        steps = np.arange(0.0, length_m + 1e-9, step_m)
+        total = cum[:, -1] + self.net.length[self.plan[act, -1]]
+        u = np.minimum(self.s[act, None] + steps[None, :], total[:, None] - 1e-6)
+        j = (u[:, :, None] >= cum[:, None, 1:]).sum(-1)
+        pts, _ = self.net.pose(self.plan[act[:, None], j], u - np.take_along_axis(cum, j, axis=1))
+        n = np.maximum(1, (np.minimum(self.stop_gap[act], length_m) // step_m).astype(np.int64) + 1)
+        return [pts[k, : n[k]] for k in range(len(act))]
 
     def _cumulative(self) -> np.ndarray:
         """(n, PLAN) distance from the start of each vehicle's current lane to the start of plan lane j."""
@@ -162,6 +186,7 @@ class VehicleFleet:
         a = self.active
         self.s[a] += ds[a]
         self.v[a] = v_new[a]
+        self.stop_gap = np.maximum(stop_gap - ds, 0.0)
         self._advance_lanes()
         self._update_pose()
 
@@ -197,6 +222,7 @@ class VehicleFleet:
             rear = np.full(len(net.length), np.inf)
             np.minimum.at(rear, lane0, self.s[act] - self.length[act] / 2)
             ego_xy = ego.centre[0] if len(ego) else None
+            claims = self._ego_claims(ego)
             for i, conn in requests.items():
                 exit_lane = int(self.plan[i, 2])
                 need = self.length[i] + cfg.exit_room_m
@@ -204,6 +230,9 @@ class VehicleFleet:
                     blocked[conn] = True
                 elif any(lane == exit_lane and c < need + cfg.crossing_clearance_m for lane, c in crossings):
                     blocked[conn] = True
+                elif any(np.isfinite(self.geo.zone_end[c, conn]) and progress <= self.geo.zone_end[c, conn]
+                         for c, progress in claims):
+                    blocked[conn] = True  # the ego is on, or about to enter, a connector in its way
                 elif ego_xy is not None and np.hypot(*(ego_xy - self._node_xy[conn])) < EGO_NEAR_JUNCTION_M:
                     # The ego is in the way if it is, or within EGO_LOOKAHEAD_S at its speed will be,
                     # near the connector's swept path or the exit lane: a vehicle that entered the
@@ -213,6 +242,35 @@ class VehicleFleet:
                     d = min(_shifted(ego, tau).distance_to(pts)[0].min() for tau in EGO_LOOKAHEAD_STEPS_S)
                     blocked[conn] = d < SWEPT_HALF_WIDTH_M + 0.3
         jm.update(self.s, requests, self.plan[:, 0], blocked)
+
+    def _ego_claims(self, ego: obb.Footprints) -> list[tuple[int, float]]:
+        """The connectors the ego counts as holding, with its progress along each (as in
+        ``ConnectorGeometry.zone_end``; -inf where it has not reached it yet): those whose path its
+        centre is on (near their start that is every way out of its lane), and those it can enter
+        within the look-ahead from the end of the road lane it drives on, going at its speed or
+        getting going at ``EGO_START_ACCEL_M_S2``."""
+        if not len(ego):
+            return []
+        xy, yaw = ego.centre[0], float(ego.yaw[0])
+        claims: list[tuple[int, float]] = []
+        for node, conns in self._connectors_at.items():
+            if np.hypot(*(xy - self._junction_xy[node])) > EGO_NEAR_JUNCTION_M:
+                continue
+            for c in conns:
+                d = np.hypot(*(self.geo.path[c] - xy).T)
+                k = int(np.argmin(d))
+                err = abs((self.geo.path_yaw[c][k] - yaw + np.pi) % (2 * np.pi) - np.pi)
+                if d[k] < EGO_ON_CONNECTOR_M and err < EGO_ON_CONNECTOR_RAD:
+                    claims.append((c, float(self.geo.path_s[c][k])))
+        where = self.net.locate(xy, yaw)
+        if where is not None:
+            lane, s = where
+            speed = float(np.hypot(*ego.velocity[0]))
+            t = EGO_LOOKAHEAD_STEPS_S[-1]
+            reach = max(speed * t, 0.5 * EGO_START_ACCEL_M_S2 * t * t)
+            if self.net.length[lane] - s - float(ego.half_l[0]) < reach:
+                claims += [(int(c), -np.inf) for c in self.net.successors[lane] if self.net.is_connector[c]]
+        return claims
 
     def _leaders(self, ego: obb.Footprints, pedestrians: obb.Footprints,
                  crossings: list[tuple[int, float]]) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
