@@ -16,7 +16,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from agents.metrics import LABELS, markdown_table  # noqa: E402
-from experiments.study import ABLATIONS, open_data, parse_study, predictions_for, write  # noqa: E402
+from experiments.study import (ABLATIONS, open_data, parse_study, predictions_for, study_options,  # noqa: E402
+                               training_summary, write)
 
 ERRORS = ("e_v", "e_acc", "e_ad", "e_x", "e_y", "e_fd")
 NAMES = {"vtgnet": "M0 (VTGNet)", "m1": "M1", "m2": "M2", "m3": "M3"}
@@ -41,7 +42,16 @@ def main(argv: list[str] | None = None) -> None:
     fig.savefig(path, dpi=130)
     plt.close(fig)
     print(f"wrote {path}")
-    md = "# Ablations (Fig. 10)\n\n" + markdown_table(rows, ERRORS, first="Model") + "\n"
+    values = [rows[NAMES[n]] for n in ABLATIONS]
+    order = []
+    for metric in ("e_ad", "e_fd"):
+        holds = all(a[metric] < b[metric] for a, b in zip(values, values[1:]))
+        got = " < ".join(sorted(rows, key=lambda r: rows[r][metric]))
+        order.append(f"- {metric}: paper's ordering M0 < M1 < M2 < M3 {'holds' if holds else 'does NOT hold'}"
+                     f" (measured: {got}); M0 best: {'yes' if min(rows, key=lambda r: rows[r][metric]) == NAMES['vtgnet'] else 'no'}")
+    md = "\n".join(["# Ablations (Fig. 10)", "", markdown_table(rows, ("accel",) + ERRORS, first="Model"), "",
+                    "## The paper's ordering", "", *order, "",
+                    "## Training", "", study_options(cfg), "", training_summary(ABLATIONS, cfg), ""])
     write(cfg, "ablation.md", md)
     print(md)
 

@@ -12,11 +12,15 @@ the paper's findings; those need ``--data`` with at least 30 collected episodes 
 
 from __future__ import annotations
 
+import csv
 import dataclasses
 import json
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
+
+import numpy as np
 
 from agents import registry
 from agents.data.offline import OfflineData
@@ -64,6 +68,10 @@ class StudyConfig:
     """MobileNet-V2 width multiplier (paper: 1.0)."""
     seed: int = 0
     """Seed of the split, the weights and the batch order (the same for every model)."""
+    zero_init_heads: bool = False
+    """Start every model's output heads at zero (the training mean trajectory); see `agents.train --help`."""
+    weight_decay: float = 0.0
+    """Adam L2 weight decay, the same for every model."""
     threads: int = 0
     """torch threads (0: torch's default; 1 with --fast, whose tiny models gain nothing from more)."""
     progress: bool = True
@@ -108,7 +116,8 @@ def ensure_trained(name: str, cfg: StudyConfig) -> Path:
     threads = cfg.threads or (1 if cfg.fast else 0)
     tc = TrainConfig(model=name, data=dataset_path(cfg), out=str(out), epochs=1 if cfg.fast else cfg.epochs,
                      patience=cfg.patience, max_steps=max_steps, batch_size=cfg.batch_size, clip_len=cfg.clip_len,
-                     seed=cfg.seed, threads=threads, progress=cfg.progress, resume=True)
+                     seed=cfg.seed, threads=threads, progress=cfg.progress, resume=True,
+                     zero_init_heads=cfg.zero_init_heads, weight_decay=cfg.weight_decay)
     print(f"== training {name} in {out}")
     run_training(tc, model_config(name, cfg))
     return best
@@ -135,6 +144,49 @@ def predictions_for(name: str, cfg: StudyConfig, data: OfflineData | None = None
     pred.save(cache)
     stamp.write_text(json.dumps({"digest": digest, "checkpoint": str(best)}))
     return pred
+
+
+def training_summary(names: Sequence[str], cfg: StudyConfig) -> str:
+    """A markdown table of each model's run: epochs, optimiser steps, best epoch, stop reason and
+    training wall time (the sum of its epochs' times, validation excluded; resumed runs included)."""
+    lines = ["| Model | parameters | epochs | steps | best epoch | stop | training time (min) | samples/s |",
+             "|---|---|---|---|---|---|---|---|"]
+    for n in names:
+        out = run_dir(n, cfg)
+        info = json.loads((out / "run.json").read_text()) if (out / "run.json").exists() else {}
+        result = json.loads((out / "result.json").read_text()) if (out / "result.json").exists() else {}
+        rows = []
+        if (out / "log.csv").exists():
+            with open(out / "log.csv") as f:
+                rows = list(csv.DictReader(f))
+        seconds = sum(float(r["epoch_s"]) for r in rows)
+        rate = float(np.mean([float(r["samples_per_s"]) for r in rows])) if rows else float("nan")
+        lines.append(f"| {DISPLAY.get(n, n)} | {info.get('parameters', 0) / 1e6:.2f} M | "
+                     f"{float(rows[-1]['epoch']) if rows else 0:g} | {result.get('steps', '-')} | "
+                     f"{result.get('best_epoch', -2) + 1} | {result.get('stop_reason', '-')} | "
+                     f"{seconds / 60:.1f} | {rate:.1f} |")
+    return "\n".join(lines)
+
+
+def dataset_summary(data: OfflineData) -> str:
+    """Episodes, frames and trajectory samples (future clean of noise) per split."""
+    lines = ["| split | episodes | frames | trajectory samples |", "|---|---|---|---|"]
+    tot = [0, 0, 0]
+    for s in ("train", "val", "test"):
+        eps = data.split(s)
+        row = [len(eps), sum(len(ep) for ep in eps), sum(int(ep.windows.valid.sum()) for ep in eps)]
+        tot = [a + b for a, b in zip(tot, row)]
+        lines.append(f"| {s} | " + " | ".join(str(v) for v in row) + " |")
+    lines.append("| all | " + " | ".join(str(v) for v in tot) + " |")
+    return "\n".join(lines)
+
+
+def study_options(cfg: StudyConfig) -> str:
+    """The options that shape training, one line (for table headers)."""
+    keys = ("input_height", "input_width", "width_mult", "epochs", "patience", "max_steps", "batch_size",
+            "clip_len", "seed", "zero_init_heads", "weight_decay")
+    text = ", ".join(f"{k}={getattr(cfg, k)}" for k in keys)
+    return text + (f"; --fast: sizes {FAST_SIZES}, at most {cfg.max_steps or 40} steps" if cfg.fast else "")
 
 
 def write(cfg: StudyConfig, name: str, text: str) -> Path:

@@ -10,8 +10,11 @@ paper's ordering holds (E_ad and E_fd: VTGNet < CNNState-FC < CNN-LSTM < CNN-FC)
 
 from __future__ import annotations
 
-from agents.metrics import METRICS, csv_table, markdown_table
-from experiments.study import BASELINES, DISPLAY, open_data, parse_study, predictions_for, write
+import numpy as np
+
+from agents.metrics import METRICS, csv_table, markdown_table, per_sample_metrics, summarize
+from experiments.study import (BASELINES, DISPLAY, dataset_summary, open_data, parse_study, predictions_for,
+                               study_options, training_summary, write)
 
 PAPER_ORDER = ("vtgnet", "cnnstate_fc", "cnn_lstm", "cnn_fc")  # best to worst E_ad in the paper
 
@@ -26,6 +29,15 @@ def ordering_report(overall: dict[str, dict[str, float]]) -> str:
     return "\n".join(lines)
 
 
+def constant_velocity(target: np.ndarray, v0: np.ndarray, point_dt: float) -> np.ndarray:
+    """The not-learned reference: keep the current speed v0, straight ahead (x = 0, y = v0 t, v = v0)."""
+    out = np.zeros_like(target, dtype=np.float64)
+    t = point_dt * np.arange(1, target.shape[1] + 1)
+    out[..., 1] = v0[:, None] * t[None]
+    out[..., 2] = v0[:, None]
+    return out
+
+
 def main(argv: list[str] | None = None) -> None:
     cfg = parse_study(argv, "python -m experiments.table2", __doc__.split("\n")[0])
     data = open_data(cfg)
@@ -33,6 +45,9 @@ def main(argv: list[str] | None = None) -> None:
     overall = {DISPLAY[n]: p.metric_rows()["overall"]["all"] for n, p in preds.items()}
     vtg = preds["vtgnet"].metric_rows()
     n_test = len(preds["vtgnet"].command)
+    p = preds["vtgnet"]
+    reference = {"constant velocity (not learned)": summarize(per_sample_metrics(
+        constant_velocity(p.target, p.v0, p.point_dt), p.target, p.v0, p.point_dt))["all"]}
     md = "\n".join([
         f"# Table II (test split: {len(data.splits['test'])} episodes, {n_test} samples"
         f"{'; --fast: pipeline check only' if cfg.fast else ''})", "",
@@ -40,6 +55,10 @@ def main(argv: list[str] | None = None) -> None:
         "## Environments (VTGNet)", "", markdown_table(vtg["weather"], METRICS, first="Environments"), "",
         "## Commands (VTGNet)", "", markdown_table(vtg["command"], METRICS, first="Commands"), "",
         "## The paper's ordering", "", ordering_report(overall), "",
+        "## Reference: keep the current speed, straight ahead", "",
+        markdown_table(reference, METRICS, first="Reference", bold_best=False), "",
+        "## Dataset", "", f"{data.path}: {len(data.episodes)} episodes", "", dataset_summary(data), "",
+        "## Training", "", study_options(cfg), "", training_summary(BASELINES, cfg), "",
     ])
     write(cfg, "table2.md", md)
     write(cfg, "table2_models.csv", csv_table(overall, first="model"))

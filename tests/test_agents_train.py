@@ -68,6 +68,7 @@ def test_train_help_lists_docs_and_model_options(capsys):
     (["--lr", "fast"], "argument --lr: invalid float value: 'fast'"),
     (["--image-stats", "coco"], "invalid choice: 'coco'"),
     (["--width-mult", "-1"], "width_mult must be positive"),
+    (["--weight-decay", "-0.1"], "--weight-decay must be >= 0"),
 ])
 def test_bad_values_give_clear_errors(argv, message, capsys):
     base = {"--model": "vtgnet", "--data": "d", "--out": "o"}
@@ -132,6 +133,12 @@ def test_training_writes_checkpoints_logs_and_resumes_exactly():
     best = read_checkpoint(out_a / "best.pt")
     assert best["model"]["config"]["input_height"] == H and best["train"]["optimizer"] is None
     assert bool(best["state_dict"]["image_norm.fitted"]) and bool(best["state_dict"]["output_scale.fitted"])
+
+
+def test_zero_init_heads_is_for_trajectory_models_only():
+    with pytest.raises(ValueError, match="--zero-init-heads applies to trajectory models"):
+        run_training(_cfg(scratch_dir("zi"), model="cilrs", zero_init_heads=True), tiny_config("cilrs"),
+                     log=lambda *_: None)
 
 
 def test_cli_entry_point_trains(capsys):

@@ -186,6 +186,30 @@ def test_output_scale_maps_standardised_heads_to_units():
     assert torch.allclose(scaled.log_var, raw.log_var + 2 * torch.log(s), atol=1e-5)
 
 
+@pytest.mark.parametrize("name", ["vtgnet", "m1", "m2", "m3", "cnn_fc", "cnn_lstm", "cnnstate_fc"])
+def test_zero_init_heads_start_from_the_training_mean(name):
+    """--zero-init-heads: before any step every model predicts the training mean trajectory (a smooth
+    profile) whatever its input, and VTGNet the training variance; the output layers still get gradients."""
+    torch.manual_seed(0)
+    model = registry.get(name).make(tiny_config(name))
+    mean, std = np.linspace(0, 30, 66), np.linspace(0.5, 4, 66)
+    model.output_scale.set(mean, std)
+    model.zero_init_outputs()
+    images, motions = _inputs(4)
+    command = torch.tensor([0, 0, 2, 2])
+    model.eval()
+    out = model(images, motions, command)
+    m, s = torch.tensor(mean, dtype=torch.float32).view(22, 3), torch.tensor(std, dtype=torch.float32).view(22, 3)
+    assert torch.allclose(out.trajectory, m.expand(4, 22, 3), atol=1e-5)
+    if out.log_var is not None:
+        assert torch.allclose(out.log_var, (2 * torch.log(s)).expand(4, 22, 3), atol=1e-5)
+    model.train()
+    out = model(images, motions, command)
+    trajectory_loss(out.trajectory, out.log_var, m.expand(4, 22, 3) + 1.0).backward()
+    for layer in model.branches[0].generator.output_layers():
+        assert layer.weight.grad is not None and float(layer.weight.grad.abs().sum()) > 0
+
+
 def test_training_mode_needs_two_samples_per_branch():
     model = VTGNet(tiny_vtgnet_config()).train()
     images, motions = _inputs(3)

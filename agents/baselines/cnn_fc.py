@@ -27,6 +27,10 @@ class CnnFcGenerator(nn.Module):
         super().__init__()
         self.fc = mlp(cfg.feature_dim * PAST_FRAMES, cfg.fc_widths, FUTURE_POINTS * VALUES)
 
+    def output_layers(self) -> list[nn.Linear]:
+        """The last Linear of the head."""
+        return [self.fc[-1]]
+
     def forward(self, image_features: torch.Tensor, motions: torch.Tensor) -> TrajectoryOutput:  # noqa: D102
         b = image_features.shape[0]
         out = self.fc(image_features.reshape(b, -1)).view(b, FUTURE_POINTS, VALUES)

@@ -32,6 +32,10 @@ class CnnLstmGenerator(nn.Module):
         self.lstm = nn.LSTM(cfg.feature_dim, cfg.lstm_hidden, num_layers=cfg.lstm_layers, batch_first=True)
         self.head = mlp(cfg.lstm_hidden, (cfg.head_hidden,), FUTURE_POINTS * VALUES)
 
+    def output_layers(self) -> list[nn.Linear]:
+        """The last Linear of the head."""
+        return [self.head[-1]]
+
     def forward(self, image_features: torch.Tensor, motions: torch.Tensor) -> TrajectoryOutput:  # noqa: D102
         hidden, _ = self.lstm(image_features)
         out = self.head(hidden[:, -1]).view(-1, FUTURE_POINTS, VALUES)

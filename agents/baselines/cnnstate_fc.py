@@ -31,6 +31,10 @@ class CnnStateFcGenerator(nn.Module):
         self.balance = balance_module(cfg.motion_dim)
         self.fc = mlp((cfg.feature_dim + cfg.motion_dim) * PAST_FRAMES, cfg.fc_widths, FUTURE_POINTS * VALUES)
 
+    def output_layers(self) -> list[nn.Linear]:
+        """The last Linear of the head."""
+        return [self.fc[-1]]
+
     def forward(self, image_features: torch.Tensor, motions: torch.Tensor) -> TrajectoryOutput:  # noqa: D102
         b = image_features.shape[0]
         packed = torch.cat([image_features, self.balance(motions)], dim=2).reshape(b, -1)

@@ -36,6 +36,11 @@ class TrainConfig:
     """Compute each distinct frame's CNN features once per batch (off: every window on its own)."""
     lr: float = 1e-4
     """Adam learning rate (the paper: 1e-4)."""
+    weight_decay: float = 0.0
+    """Adam L2 weight decay (the paper: none)."""
+    zero_init_heads: bool = False
+    """Trajectory models: start the last Linear of every output head at zero, so training starts from
+    the mean trajectory of the training data (a smooth profile) rather than from random outputs."""
     patience: int = 5
     """Early stopping: epochs without a lower validation loss before training stops."""
     seed: int = 0
@@ -73,6 +78,8 @@ class TrainConfig:
             raise ValueError("--batch-size must be >= 2 (batch norm needs two samples per branch)")
         if self.lr <= 0:
             raise ValueError(f"--lr must be positive, got {self.lr}")
+        if self.weight_decay < 0:
+            raise ValueError(f"--weight-decay must be >= 0, got {self.weight_decay}")
         if self.patience < 1 or self.max_steps < 0 or self.threads < 0:
             raise ValueError("--patience must be >= 1, --max-steps and --threads >= 0")
         if len(self.split) != 3 or min(self.split) < 0 or self.split[0] <= 0:

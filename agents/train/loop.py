@@ -109,6 +109,10 @@ def run_training(cfg: TrainConfig, model_cfg: Any | None = None, log: Callable[[
         if cfg.pretrained_backbone:
             for trunk in (m for m in model.modules() if hasattr(m, "load_pretrained")):
                 trunk.load_pretrained(cfg.pretrained_backbone)
+        if cfg.zero_init_heads:
+            if not hasattr(model, "zero_init_outputs"):
+                raise ValueError(f"--zero-init-heads applies to trajectory models, not {cfg.model!r}")
+            model.zero_init_outputs()
 
     data = OfflineData(cfg.data, (model_cfg.input_height, model_cfg.input_width), cfg.split, cfg.seed,
                        frame_splits=("train", "val"))
@@ -118,7 +122,7 @@ def run_training(cfg: TrainConfig, model_cfg: Any | None = None, log: Callable[[
     log(task.describe(data))
     if doc is None:
         task.fit_normalizers(model, data)
-    optimizer = torch.optim.Adam(model.parameters(), lr=cfg.lr)
+    optimizer = torch.optim.Adam(model.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay)
     if state["optimizer"] is not None:
         optimizer.load_state_dict(state["optimizer"])
     _write_run_info(out, cfg, spec.name, model_cfg, model)

@@ -46,6 +46,17 @@ class BranchedTrajectoryModel(nn.Module):
         self.branches = nn.ModuleList(
             TrajectoryBranch(FrameEncoder(encoder_cfg), make_generator()) for _ in COMMANDS)
 
+    def zero_init_outputs(self) -> None:
+        """Zero the last Linear of every head of every branch (``--zero-init-heads``): the model starts
+        by predicting the training mean trajectory (and, with uncertainty, log variance = the training
+        variance), a smooth speed profile, instead of 66 independent random projections of the
+        features that training has to cancel first."""
+        with torch.no_grad():
+            for branch in self.branches:
+                for layer in branch.generator.output_layers():
+                    layer.weight.zero_()
+                    layer.bias.zero_()
+
     # -- the two training / evaluation entry points ------------------------------------------------
     def forward(self, images: torch.Tensor, motions: torch.Tensor, command: torch.Tensor) -> TrajectoryOutput:
         """images [B,12,3,H,W] (uint8 or float in [0,1]), motions [B,12,3], command [B] in {0,1,2}."""

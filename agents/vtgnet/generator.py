@@ -45,6 +45,11 @@ class VTGNetGenerator(nn.Module):
         self.trajectory_head = mlp(traj_in, (cfg.head_hidden,), out)
         self.log_var_head = mlp(hid, (cfg.head_hidden,), out) if variant.uncertainty else None
 
+    def output_layers(self) -> list[nn.Linear]:
+        """The last Linear of each head (trajectory, log variance)."""
+        heads = [self.trajectory_head] + ([self.log_var_head] if self.log_var_head is not None else [])
+        return [h[-1] for h in heads]
+
     def forward(self, image_features: torch.Tensor, motions: torch.Tensor) -> TrajectoryOutput:  # noqa: D102
         b = image_features.shape[0]
         motion_features = self.balance(motions)
