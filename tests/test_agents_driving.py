@@ -50,7 +50,9 @@ def test_motion_history_matches_training_windows():
     hist = MotionHistory()
     for t in range(60):
         hist.push(ep["position"][t, 0], ep["position"][t, 1], ep["yaw"][t], ep["speed"][t])
-    assert np.allclose(hist.window(), w.motions[59], atol=1e-4)
+        if w.in_range[t]:  # every step, the first 22 (whose past is clamped to step 0) included
+            assert np.allclose(hist.window(), w.motions[t], atol=1e-4), t
+    assert w.in_range[:60].all()
 
 
 def test_planner_equals_the_model_on_the_same_window():

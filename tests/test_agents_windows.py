@@ -35,13 +35,16 @@ def test_windows_of_a_straight_drive():
     pos, yaw, speed = _straight()
     w = episode_windows(pos, yaw, speed, np.zeros(len(yaw), bool))
     t = 40
-    assert w.valid[t] and not w.valid[21] and w.valid[22] and w.valid[len(yaw) - 45] and not w.valid[len(yaw) - 44]
+    assert w.valid[t] and w.valid[0] and w.valid[len(yaw) - 45] and not w.valid[len(yaw) - 44]
     step = 10.0 / 15
     assert np.allclose(w.future[t, :, 0], 0, atol=1e-9)
     assert np.allclose(w.future[t, :, 1], step * np.arange(2, 45, 2), atol=1e-5)
     assert np.allclose(w.motions[t, :, 1], step * np.arange(-22, 1, 2), atol=1e-5)
     assert np.allclose(w.motions[t, -1], [0, 0, 10.0])
     assert np.allclose(w.future[t, :, 2], 10.0)
+    # Early in the episode the past is clamped to step 0, as the driving planner's history is.
+    assert np.allclose(w.motions[5, :9, 1], -5 * step) and np.allclose(w.motions[5, 9:, 1], step * np.arange(-4, 1, 2))
+    assert np.allclose(w.motions[0, :, :2], 0)
 
 
 def test_left_turn_goes_to_negative_x():

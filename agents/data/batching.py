@@ -21,7 +21,8 @@ import numpy as np
 import torch
 
 from agents.data.offline import EpisodeData
-from agents.trajectory.spec import COMMANDS, PAST_OFFSETS
+from agents.data.windows import past_steps
+from agents.trajectory.spec import COMMANDS
 
 
 @dataclass(frozen=True)
@@ -117,14 +118,13 @@ class TrajectoryBatch:
 
 def build_trajectory_batch(episodes: Sequence[EpisodeData], clips: Sequence[Clip]) -> TrajectoryBatch:
     """Gather the frames, motions and labels of ``clips`` (``episodes`` indexed by ``Clip.episode``)."""
-    offsets = np.asarray(PAST_OFFSETS)
     pools, indices, motions, targets, cmds, eps, steps = [], [], [], [], [], [], []
     base = 0
     for clip in clips:
         ep = episodes[clip.episode]
         if ep.frames is None:
             raise ValueError(f"episode {clip.episode} has no frames loaded")
-        needed = clip.steps[:, None] + offsets[None, :]
+        needed = past_steps(clip.steps)
         distinct, inverse = np.unique(needed, return_inverse=True)
         pools.append(ep.frames[torch.from_numpy(distinct)])
         indices.append(inverse.reshape(needed.shape) + base)
