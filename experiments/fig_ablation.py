@@ -24,7 +24,7 @@ NAMES = {"vtgnet": "M0 (VTGNet)", "m1": "M1", "m2": "M2", "m3": "M3"}
 
 
 def main(argv: list[str] | None = None) -> None:
-    cfg = parse_study(argv, "python -m experiments.fig_ablation", __doc__.split("\n")[0])
+    cfg = parse_study(argv, "python -m experiments.fig_ablation", __doc__)
     data = open_data(cfg)
     rows = {NAMES[n]: predictions_for(n, cfg, data).metric_rows()["overall"]["all"] for n in ABLATIONS}
     fig, ax = plt.subplots(figsize=(8, 3.4))

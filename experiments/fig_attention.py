@@ -23,7 +23,7 @@ from experiments.study import open_data, parse_study, predictions_for, write  # 
 
 
 def main(argv: list[str] | None = None) -> None:
-    cfg = parse_study(argv, "python -m experiments.fig_attention", __doc__.split("\n")[0])
+    cfg = parse_study(argv, "python -m experiments.fig_attention", __doc__)
     data = open_data(cfg)
     pred = predictions_for("vtgnet", cfg, data)
     masks = category_masks(pred)

@@ -19,7 +19,7 @@ from experiments.study import BASELINES, DISPLAY, open_data, parse_study, predic
 
 
 def main(argv: list[str] | None = None) -> None:
-    cfg = parse_study(argv, "python -m experiments.fig_displacement", __doc__.split("\n")[0])
+    cfg = parse_study(argv, "python -m experiments.fig_displacement", __doc__)
     data = open_data(cfg)
     fig, ax = plt.subplots(figsize=(6, 3.6))
     csv = ["model,preview_s,mean_m,std_m"]

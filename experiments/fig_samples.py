@@ -55,7 +55,7 @@ def model_grid(cfg, data, images, preds, chosen, names, path):
 
 
 def main(argv: list[str] | None = None) -> None:
-    cfg = parse_study(argv, "python -m experiments.fig_samples", __doc__.split("\n")[0])
+    cfg = parse_study(argv, "python -m experiments.fig_samples", __doc__)
     data = open_data(cfg)
     images = RawImages(data)
     preds = {n: predictions_for(n, cfg, data) for n in dict.fromkeys(BASELINES + ABLATIONS)}

@@ -11,10 +11,12 @@ from __future__ import annotations
 import sys
 
 from experiments import fig_ablation, fig_attention, fig_displacement, fig_samples, table2, table3
+from experiments.study import parse_study
 
 
 def main(argv: list[str] | None = None) -> None:
     argv = list(sys.argv[1:] if argv is None else argv)
+    parse_study(argv, "python -m experiments.offline_study", __doc__)  # its own --help; bad options fail here
     for script in (table2, table3, fig_displacement, fig_ablation, fig_samples, fig_attention):
         script.main(argv)
 

@@ -15,7 +15,7 @@ import sys
 import numpy as np
 
 from vtg_gym.collect.recovery import dataset_recovery
-from vtg_gym.dataset import load
+from vtg_gym.dataset import DatasetError, load
 
 
 def main(argv=None) -> int:
@@ -25,7 +25,11 @@ def main(argv=None) -> int:
     p.add_argument("--window", type=float, default=3.0, help="time allowed to recover after a perturbation [s]")
     p.add_argument("--json", default=None, help="also write the statistics to this JSON file")
     args = p.parse_args(argv)
-    ds = load(args.data)
+    try:
+        ds = load(args.data)
+    except DatasetError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
     if len(ds) == 0:
         print(f"error: {args.data} holds no episodes", file=sys.stderr)
         return 2

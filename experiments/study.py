@@ -78,8 +78,9 @@ class StudyConfig:
     """Progress bars while training."""
 
 
-def parse_study(argv: list[str] | None, prog: str, description: str) -> StudyConfig:
-    return parse(StudyConfig, argv, prog=prog, description=description)
+def parse_study(argv: list[str] | None, prog: str, doc: str) -> StudyConfig:
+    """Parse the study options; ``doc`` is the script's docstring, whose first paragraph is its --help."""
+    return parse(StudyConfig, argv, prog=prog, description=" ".join(doc.split("\n\n")[0].split()))
 
 
 def dataset_path(cfg: StudyConfig) -> str:
@@ -182,11 +183,14 @@ def dataset_summary(data: OfflineData) -> str:
 
 
 def study_options(cfg: StudyConfig) -> str:
-    """The options that shape training, one line (for table headers)."""
+    """The options that shaped training as it ran (``--fast`` replaced), one line (for table headers)."""
     keys = ("input_height", "input_width", "width_mult", "epochs", "patience", "max_steps", "batch_size",
             "clip_len", "seed", "zero_init_heads", "weight_decay")
-    text = ", ".join(f"{k}={getattr(cfg, k)}" for k in keys)
-    return text + (f"; --fast: sizes {FAST_SIZES}, at most {cfg.max_steps or 40} steps" if cfg.fast else "")
+    used = {k: getattr(cfg, k) for k in keys}
+    if cfg.fast:  # what ensure_trained and model_config use instead
+        used.update({k: v for k, v in FAST_SIZES.items() if k in used}, epochs=1, max_steps=cfg.max_steps or 40)
+    text = ", ".join(f"{k}={v}" for k, v in used.items())
+    return text + (f"; --fast: synthetic fixture, model sizes {FAST_SIZES}" if cfg.fast else "")
 
 
 def write(cfg: StudyConfig, name: str, text: str) -> Path:

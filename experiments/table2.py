@@ -39,7 +39,7 @@ def constant_velocity(target: np.ndarray, v0: np.ndarray, point_dt: float) -> np
 
 
 def main(argv: list[str] | None = None) -> None:
-    cfg = parse_study(argv, "python -m experiments.table2", __doc__.split("\n")[0])
+    cfg = parse_study(argv, "python -m experiments.table2", __doc__)
     data = open_data(cfg)
     preds = {n: predictions_for(n, cfg, data) for n in BASELINES}
     overall = {DISPLAY[n]: p.metric_rows()["overall"]["all"] for n, p in preds.items()}

@@ -124,6 +124,14 @@ def test_cli_errors_and_help(tmp_path, capsys):
     assert "valid tasks" in capsys.readouterr().err
     assert main(["--agent", "nobody", "--out", str(tmp_path)]) == 2
     assert "registered agents" in capsys.readouterr().err
+    # Options the agent rejects fail before anything is written, so the --out stays usable.
+    bad = tmp_path / "bad_kwargs"
+    assert main(["--agent", "expert", "--agent-kwargs", '{"foo": 1}', "--out", str(bad), "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert "cannot make agent 'expert'" in err and "unknown key(s) ['foo']" in err
+    assert not (bad / "benchmark.json").exists()
+    assert main(["--agent", "vtgnet", "--out", str(bad), "--quiet"]) == 2
+    assert "checkpoint" in capsys.readouterr().err and not (bad / "benchmark.json").exists()
     with pytest.raises(SystemExit):
         main(["--help"])
     text = capsys.readouterr().out

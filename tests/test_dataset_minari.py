@@ -43,3 +43,22 @@ def test_export_roundtrip(tmp_path, monkeypatch):
     assert main([str(tmp_path / "store"), "--dataset-id", "vtg/unit-v0", "--overwrite",
                  "--datasets-dir", str(tmp_path / "other")]) == 0
     assert "vtg/unit-v0" in minari.list_local_datasets()
+
+
+def test_existing_id_and_missing_store_are_clear_errors_before_any_work(tmp_path, monkeypatch, capsys):
+    from vtg_gym.collect.cli import main as collect_main
+    from vtg_gym.dataset.minari_export import check_dataset_id
+
+    monkeypatch.setenv("MINARI_DATASETS_PATH", str(tmp_path / "minari"))
+    make_store(tmp_path / "store")
+    export_to_minari(tmp_path / "store", "vtg/taken-v0")
+    with pytest.raises(ValueError, match="already exists"):
+        check_dataset_id("vtg/taken-v0")
+    check_dataset_id("vtg/taken-v0", overwrite=True)
+    check_dataset_id("vtg/free-v0")
+    # The collector refuses a taken id before collecting anything.
+    out = tmp_path / "collected"
+    assert collect_main(["--out", str(out), "--minari-id", "vtg/taken-v0", "--quiet"]) == 2
+    assert "--minari-overwrite" in capsys.readouterr().err and not list(out.glob("episodes/*"))
+    assert main([str(tmp_path / "nope"), "--dataset-id", "vtg/x-v0"]) == 2
+    assert "no dataset at" in capsys.readouterr().err

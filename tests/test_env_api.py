@@ -74,6 +74,8 @@ def test_out_of_range_action_is_clipped_and_reported(env):
     (dict(colour="red"), "valid keys"),
     (dict(camera=dict(height=88, widht=200)), "width"),
     (dict(route_length_m=(500, 100)), "route_length_m"),
+    (dict(weather="ALL"), "'rainy_sunset', 'all'"),
+    (dict(control_hz=0), "control_hz and physics_hz must be positive"),
 ])
 def test_bad_config_names_valid_choices(kwargs, fragment):
     with pytest.raises(ValueError, match=fragment):

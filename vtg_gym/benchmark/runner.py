@@ -151,8 +151,18 @@ def run_benchmark(out: str | Path, cfg: BenchmarkConfig, workers: int = 1, progr
     spec_str = agent_spec(cfg.agent)
     for name in cfg.tasks:
         require_traffic(TASKS[name].traffic)
+    try:  # fail here, before anything is written, on options the agent rejects (a typo, a missing checkpoint)
+        agent = make_agent(spec_str, **cfg.agent_kwargs)
+        if hasattr(agent, "close"):
+            agent.close()
+        del agent
+    except Exception as e:  # noqa: BLE001 - any failure to build the agent is the user's options
+        raise BenchmarkError(f"cannot make agent {cfg.agent!r} with --agent-kwargs {json.dumps(cfg.agent_kwargs)}: "
+                             f"{type(e).__name__}: {e}") from e
     out.mkdir(parents=True, exist_ok=True)
     meta_path = out / "benchmark.json"
+    if meta_path.is_file() and not any(out.glob("episodes/*/ep_*.json")):
+        meta_path.unlink()  # a run that finished no episode: nothing to keep its options for
     if meta_path.is_file():
         old = json.loads(meta_path.read_text())
         old_id = {k: v for k, v in old.items() if k != "tasks"}

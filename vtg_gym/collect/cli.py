@@ -87,6 +87,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="also export the finished dataset to Minari under this dataset id (e.g. vtg/driving-v0)")
     p.add_argument("--minari-dir", default=None, metavar="DIR",
                    help="Minari datasets directory for --minari-id (default: $MINARI_DATASETS_PATH or ~/.minari/datasets)")
+    p.add_argument("--minari-overwrite", action="store_true",
+                   help="with --minari-id: replace a Minari dataset of that id (else an existing id is an error, "
+                        "checked before collecting)")
     p.add_argument("--agent", default="expert", metavar="NAME",
                    help="registered agent (or 'module:factory') that drives; it must be privileged or see the camera")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -131,7 +134,11 @@ def main(argv: list[str] | None = None) -> int:
         from vtg_gym.agent import agent_spec
 
         agent_spec(cfg.agent)
-    except ValueError as e:
+        if args.minari_id:
+            from vtg_gym.dataset.minari_export import check_dataset_id
+
+            check_dataset_id(args.minari_id, args.minari_dir, args.minari_overwrite)
+    except (ValueError, ImportError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
     from vtg_gym.collect.run import CollectError, collect
@@ -159,7 +166,11 @@ def main(argv: list[str] | None = None) -> int:
         from vtg_gym.dataset.minari_export import export_to_minari
 
         t0 = time.perf_counter()
-        ds = export_to_minari(out, args.minari_id, datasets_dir=args.minari_dir)
+        try:
+            ds = export_to_minari(out, args.minari_id, datasets_dir=args.minari_dir, overwrite=args.minari_overwrite)
+        except (ValueError, ImportError) as e:
+            print(f"error: Minari export failed (the dataset in {out} is complete): {e}", file=sys.stderr)
+            return 2
         print(f"exported {ds.total_episodes} episodes / {ds.total_steps} steps to Minari dataset "
               f"{args.minari_id!r} in {time.perf_counter() - t0:.1f} s")
     print(json.dumps({"frames_per_s": round(result.frames_per_s, 2), "episodes_this_run": result.episodes_run,

@@ -37,7 +37,7 @@ from typing import Any
 import numpy as np
 from gymnasium import spaces
 
-from vtg_gym.dataset.store import Dataset, Episode, load
+from vtg_gym.dataset.store import Dataset, DatasetError, Episode, load
 
 INFO_FIELDS = ("expert_action", "noise", "collision", "lane_offset", "heading_error", "route_completion", "time")
 
@@ -102,6 +102,19 @@ def _datasets_dir(path: str | os.PathLike | None):
             os.environ.pop("MINARI_DATASETS_PATH", None)
         else:
             os.environ["MINARI_DATASETS_PATH"] = old
+
+
+def check_dataset_id(dataset_id: str, datasets_dir: str | os.PathLike | None = None, overwrite: bool = False) -> None:
+    """Raise ValueError (ImportError without minari) now if ``export_to_minari`` would refuse
+    ``dataset_id`` later: an id that already exists, unless ``overwrite``."""
+    try:
+        import minari
+    except ImportError as e:
+        raise ImportError("Minari export needs the 'minari' extra: pip install 'vtg_gym[minari]'") from e
+    with _datasets_dir(datasets_dir):
+        if dataset_id in minari.list_local_datasets() and not overwrite:
+            raise ValueError(f"Minari dataset {dataset_id!r} already exists; pass --minari-overwrite (collect) or "
+                             "--overwrite (minari_export) to replace it, or choose another id")
 
 
 def export_to_minari(data: str | os.PathLike | Dataset, dataset_id: str, datasets_dir: str | os.PathLike | None = None,
@@ -174,7 +187,7 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         ds = export_to_minari(args.data, args.dataset_id, args.datasets_dir, args.chunk_episodes, args.overwrite)
-    except (ValueError, ImportError) as e:
+    except (ValueError, ImportError, DatasetError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
     print(f"Minari dataset {args.dataset_id!r}: {ds.total_episodes} episodes, {ds.total_steps} steps")

@@ -88,9 +88,11 @@ class DriveConfig:
         if not 0.0 <= self.traffic_density <= 1.0:
             raise ValueError(f"traffic_density must be within 0..1, got {self.traffic_density}")
         for w in self.weathers:
-            choice(w, WEATHERS, "weather")
+            choice(w, list(WEATHERS) + ["all"] if isinstance(self.weather, str) else WEATHERS, "weather")
+        if self.control_hz <= 0 or self.physics_hz <= 0:
+            raise ValueError(f"control_hz and physics_hz must be positive, got {self.control_hz} and {self.physics_hz}")
         ratio = self.physics_hz / self.control_hz
-        if self.control_hz <= 0 or abs(ratio - round(ratio)) > 1e-9 or ratio < 1:
+        if abs(ratio - round(ratio)) > 1e-9 or ratio < 1:
             raise ValueError(f"physics_hz ({self.physics_hz}) must be a positive multiple of control_hz ({self.control_hz})")
         lo, hi = self.route_length_m
         if not 0 < lo <= hi:

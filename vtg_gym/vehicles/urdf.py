@@ -121,6 +121,17 @@ def write_all() -> list[Path]:
     return paths
 
 
-if __name__ == "__main__":
+def main(argv: list[str] | None = None) -> int:
+    import argparse
+
+    parser = argparse.ArgumentParser(prog="python -m vtg_gym.vehicles.urdf",
+                                     description="Rewrite the vehicle URDFs in vtg_gym/assets/vehicles from their "
+                                                 "VehicleSpec (run after changing a spec).")
+    parser.parse_args(argv)
     for p in write_all():
         print(f"wrote {p}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
