@@ -40,11 +40,11 @@ def build_parser() -> argparse.ArgumentParser:
                    help="worker processes, one env each (1 runs in this process)")
     p.add_argument("--seed", type=int, default=0, metavar="S",
                    help="fixes every episode's route, traffic and noise, identically for every agent")
-    p.add_argument("--out", default=None, metavar="DIR", help="output directory (default: runs/benchmark/<agent>)")
+    p.add_argument("--out", default=None, metavar="DIR", help="output directory; None: runs/benchmark/<agent>")
     p.add_argument("--noise-period", type=float, default=5.0, metavar="S", help="seconds between steering perturbations")
     p.add_argument("--no-noise", action="store_true", help="disable AddNoise (a noise-free sanity run)")
     p.add_argument("--route-length", type=float, nargs=2, default=None, metavar=("MIN", "MAX"),
-                   help="route length range in metres (default: the env's 200 500)")
+                   help="route length range in metres; None: the env's 200 500")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     return p
 

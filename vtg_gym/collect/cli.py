@@ -86,7 +86,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--minari-id", default=None, metavar="ID",
                    help="also export the finished dataset to Minari under this dataset id (e.g. vtg/driving-v0)")
     p.add_argument("--minari-dir", default=None, metavar="DIR",
-                   help="Minari datasets directory for --minari-id (default: $MINARI_DATASETS_PATH or ~/.minari/datasets)")
+                   help="Minari datasets directory for --minari-id; None: $MINARI_DATASETS_PATH or ~/.minari/datasets")
     p.add_argument("--minari-overwrite", action="store_true",
                    help="with --minari-id: replace a Minari dataset of that id (else an existing id is an error, "
                         "checked before collecting)")

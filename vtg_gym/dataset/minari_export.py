@@ -177,7 +177,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--dataset-id", required=True, metavar="ID",
                    help="Minari dataset id, e.g. vtg/driving-noise-v0 ((namespace/)name-vN)")
     p.add_argument("--datasets-dir", default=None, metavar="DIR",
-                   help="Minari datasets directory (default: $MINARI_DATASETS_PATH or ~/.minari/datasets)")
+                   help="Minari datasets directory; None: $MINARI_DATASETS_PATH or ~/.minari/datasets")
     p.add_argument("--chunk-episodes", type=int, default=8, metavar="N", help="episodes held in memory at once")
     p.add_argument("--overwrite", action="store_true", help="replace an existing dataset with this id")
     return p
