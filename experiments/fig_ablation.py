@@ -16,8 +16,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from agents.metrics import LABELS, markdown_table  # noqa: E402
-from experiments.study import (ABLATIONS, open_data, parse_study, predictions_for, study_options,  # noqa: E402
-                               training_summary, write)
+from experiments.study import (ABLATIONS, open_data, parse_study, predictions_for, save_figure,  # noqa: E402
+                               study_options, training_summary, write)
 
 ERRORS = ("e_v", "e_acc", "e_ad", "e_x", "e_y", "e_fd")
 NAMES = {"vtgnet": "M0 (VTGNet)", "m1": "M1", "m2": "M2", "m3": "M3"}
@@ -37,11 +37,7 @@ def main(argv: list[str] | None = None) -> None:
     ax.set_ylabel("error")
     ax.set_title("Ablations: lower is better" + (" (--fast: pipeline check)" if cfg.fast else ""))
     ax.legend(fontsize=8)
-    fig.tight_layout()
-    path = Path(cfg.out) / "fig10_ablation.png"
-    fig.savefig(path, dpi=130)
-    plt.close(fig)
-    print(f"wrote {path}")
+    save_figure(fig, Path(cfg.out) / "fig10_ablation.png")
     values = [rows[NAMES[n]] for n in ABLATIONS]
     order = []
     for metric in ("e_ad", "e_fd"):

@@ -19,7 +19,7 @@ import numpy as np  # noqa: E402
 from agents.trajectory.spec import PAST_OFFSETS  # noqa: E402
 from agents.viz.drawings import draw_attention  # noqa: E402
 from experiments.samples import RawImages, category_masks, typical  # noqa: E402
-from experiments.study import open_data, parse_study, predictions_for, write  # noqa: E402
+from experiments.study import open_data, parse_study, predictions_for, save_figure, write  # noqa: E402
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -51,11 +51,7 @@ def main(argv: list[str] | None = None) -> None:
         ax2.set_xticklabels([str(k + 1) for k in range(12)], fontsize=7)
         ax2.set_yticks([])
         ax2.set_title("the 12 input frames, oldest first", fontsize=8)
-    fig.tight_layout()
-    path = Path(cfg.out) / "fig13_attention.png"
-    fig.savefig(path, dpi=130)
-    plt.close(fig)
-    print(f"wrote {path}")
+    save_figure(fig, Path(cfg.out) / "fig13_attention.png")
     write(cfg, "attention.csv", "\n".join(csv) + "\n")
 
 

@@ -15,7 +15,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 from agents.metrics import displacement_by_horizon  # noqa: E402
-from experiments.study import BASELINES, DISPLAY, open_data, parse_study, predictions_for, write  # noqa: E402
+from experiments.study import (BASELINES, DISPLAY, open_data, parse_study, predictions_for,  # noqa: E402
+                               save_figure, write)
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -33,11 +34,7 @@ def main(argv: list[str] | None = None) -> None:
     ax.set_ylabel("displacement error (m)")
     ax.legend(fontsize=8)
     ax.set_title("Displacement error vs preview time" + (" (--fast)" if cfg.fast else ""))
-    fig.tight_layout()
-    path = Path(cfg.out) / "fig7_displacement.png"
-    fig.savefig(path, dpi=130)
-    plt.close(fig)
-    print(f"wrote {path}")
+    save_figure(fig, Path(cfg.out) / "fig7_displacement.png")
     write(cfg, "displacement.csv", "\n".join(csv) + "\n")
 
 

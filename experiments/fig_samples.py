@@ -21,19 +21,13 @@ import numpy as np  # noqa: E402
 from agents.viz.camera import Camera  # noqa: E402
 from agents.viz.drawings import draw_trajectories  # noqa: E402
 from experiments.samples import CATEGORIES, RawImages, category_masks, typical  # noqa: E402
-from experiments.study import ABLATIONS, BASELINES, DISPLAY, open_data, parse_study, predictions_for  # noqa: E402
+from experiments.study import (ABLATIONS, BASELINES, DISPLAY, open_data, parse_study,  # noqa: E402
+                               predictions_for, save_figure)
 
 
 def _grid(rows: int, cols: int, aspect: float):
     fig, axes = plt.subplots(rows, cols, figsize=(2.6 * cols, 2.6 * aspect * rows + 0.4), squeeze=False)
     return fig, axes
-
-
-def _save(fig, path: Path) -> None:
-    fig.tight_layout()
-    fig.savefig(path, dpi=140)
-    plt.close(fig)
-    print(f"wrote {path}")
 
 
 def _panel(ax, pred, i, data, images, title):
@@ -51,7 +45,7 @@ def model_grid(cfg, data, images, preds, chosen, names, path):
     for r, cat in enumerate(cats):
         for c, name in enumerate(names):
             _panel(axes[r, c], preds[name], chosen[cat], data, images, f"{DISPLAY[name]}: {cat}")
-    _save(fig, path)
+    save_figure(fig, path, dpi=140)
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -76,7 +70,7 @@ def main(argv: list[str] | None = None) -> None:
                 axes[r, c].set_title(f"{w}: no {cat}", fontsize=8)
             else:
                 _panel(axes[r, c], vtg, i, data, images, f"{w}: {cat}")
-    _save(fig, out / "fig9_environments.png")
+    save_figure(fig, out / "fig9_environments.png", dpi=140)
     assert np.isfinite(vtg.trajectory).all()
 
 

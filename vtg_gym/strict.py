@@ -1,4 +1,5 @@
-"""Build frozen dataclasses from plain dicts, rejecting unknown keys with the list of valid ones."""
+"""Strict input: frozen dataclasses from plain dicts (unknown keys rejected with the list of valid
+ones), names checked against their valid choices, and argparse value checks."""
 
 from __future__ import annotations
 
@@ -43,3 +44,13 @@ def choice(value: str, choices: typing.Iterable[str], what: str) -> str:
     if value not in choices:
         raise ValueError(f"unknown {what} {value!r}; valid choices are {choices}")
     return value
+
+
+def positive_int(text: str) -> int:
+    """An argparse ``type``: an integer >= 1."""
+    import argparse
+
+    v = int(text)
+    if v < 1:
+        raise argparse.ArgumentTypeError(f"must be >= 1, got {v}")
+    return v

@@ -5,18 +5,12 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import signal
 import sys
 import time
 
 from vtg_gym.benchmark.tasks import TASK_ALIASES, TASKS, parse_tasks
-
-
-def positive_int(text: str) -> int:
-    v = int(text)
-    if v < 1:
-        raise argparse.ArgumentTypeError(f"must be >= 1, got {v}")
-    return v
+from vtg_gym.collect.pool import interrupt_on_signals
+from vtg_gym.strict import positive_int
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -47,10 +41,6 @@ def build_parser() -> argparse.ArgumentParser:
                    help="route length range in metres; None: the env's 200 500")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     return p
-
-
-def _raise_interrupt(signum, frame):
-    raise KeyboardInterrupt
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -87,8 +77,7 @@ def main(argv: list[str] | None = None) -> int:
                           noise_period_s=args.noise_period, noise_enabled=not args.no_noise,
                           route_length_m=tuple(args.route_length) if args.route_length else None)
     out = args.out or os.path.join("runs", "benchmark", args.agent.replace(":", "_").replace("/", "_"))
-    signal.signal(signal.SIGTERM, _raise_interrupt)
-    signal.signal(signal.SIGINT, signal.default_int_handler)  # even when started in the background (SIG_IGN)
+    interrupt_on_signals()
     t0 = time.perf_counter()
     try:
         run = run_benchmark(out, cfg, workers=args.workers, progress=not args.quiet)

@@ -6,12 +6,13 @@ import argparse
 import fcntl
 import json
 import os
-import signal
 import sys
 import time
 from pathlib import Path
 
 from vtg_gym.collect.plan import CollectConfig
+from vtg_gym.collect.pool import interrupt_on_signals
+from vtg_gym.strict import positive_int
 
 DEFAULT_OUT = "data/vtg_driving"
 
@@ -42,13 +43,6 @@ def parse_resolution(text: str) -> tuple[int, int]:
     if not (16 <= h <= 1024 and 16 <= w <= 1024):
         raise argparse.ArgumentTypeError(f"resolution {h}x{w} is outside 16..1024 px per side")
     return h, w
-
-
-def positive_int(text: str) -> int:
-    v = int(text)
-    if v < 1:
-        raise argparse.ArgumentTypeError(f"must be >= 1, got {v}")
-    return v
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -123,10 +117,6 @@ def config_from_args(args: argparse.Namespace) -> CollectConfig:
         resolution=tuple(args.resolution), route_length_m=(float(lo), float(hi)), seed=args.seed, agent=args.agent)
 
 
-def _raise_interrupt(signum, frame):
-    raise KeyboardInterrupt
-
-
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
@@ -143,8 +133,7 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     from vtg_gym.collect.run import CollectError, collect
 
-    signal.signal(signal.SIGTERM, _raise_interrupt)
-    signal.signal(signal.SIGINT, signal.default_int_handler)  # even when started in the background (SIG_IGN)
+    interrupt_on_signals()
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     lock = open(out / ".collect.lock", "w")

@@ -40,6 +40,17 @@ def import_job(spec: str) -> Job:
     return getattr(importlib.import_module(module), attr)
 
 
+def interrupt_on_signals() -> None:
+    """Make SIGTERM and SIGINT raise KeyboardInterrupt in this (parent) process, even when it was
+    started in the background (where SIGINT is ignored), so a run stops the way Ctrl-C stops it."""
+
+    def _raise(signum, frame):
+        raise KeyboardInterrupt
+
+    signal.signal(signal.SIGTERM, _raise)
+    signal.signal(signal.SIGINT, signal.default_int_handler)
+
+
 def _die_with_parent() -> None:
     if sys.platform.startswith("linux"):
         try:
