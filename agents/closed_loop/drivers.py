@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 import torch
 
-from agents.closed_loop.tracker import TrajectoryTracker, gains_for
+from agents.closed_loop.tracker import TrajectoryTracker, YawRate, gains_for
 from agents.data.frames import to_model_frames
 from agents.driving.planner import TrajectoryPlanner
 from agents.train.checkpoint import load_model
@@ -46,6 +46,7 @@ class TrajectoryAgent:
     def reset(self, env: Any) -> None:
         spec = env.unwrapped.vehicle_spec
         self.tracker = TrajectoryTracker(spec, gains_for(spec), dt_s=env.unwrapped.config.dt)
+        self.yaw_rate = YawRate(env.unwrapped.config.dt)
         self.planner.reset()
 
     def act(self, obs: dict[str, Any], info: dict[str, Any]) -> np.ndarray:
@@ -58,7 +59,7 @@ class TrajectoryAgent:
         self.last_plan = plan
         if out.log_var is not None:
             self.last_uncertainty = float(torch.exp(0.5 * out.log_var[0, :, :2]).mean())
-        return self.tracker.act(plan, speed)
+        return self.tracker.act(plan, speed, self.yaw_rate.update(yaw))
 
 
 class ControlAgent:

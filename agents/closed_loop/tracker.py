@@ -1,13 +1,25 @@
-"""Tracking a planned trajectory: pure pursuit for steering and a PID for speed, tuned per vehicle.
+"""Tracking a planned trajectory: pure pursuit for steering and a PI speed controller, tuned per vehicle.
 
 The paper drives VTGNet's trajectory "with two PID controllers for the test vehicles (car /
 motorcycle)": the network is the same for both, only the tracker knows the platform. Here the tracker
-reads the vehicle's geometry (wheelbase, maximum steering angle) from its spec and its gains from
-``TRACKER_GAINS``.
+reads the vehicle's geometry and actuator limits (wheelbase, maximum steering angle, acceleration and
+braking) from its spec and its gains from ``TRACKER_GAINS``.
+
+* Steering: pure pursuit from the rear axle towards the plan's point one look-ahead away, plus
+  yaw-rate damping (the steering angle is pushed further by ``yaw_damping`` times its difference from
+  the angle the measured yaw rate implies), which keeps the short motorcycle from fishtailing.
+* Speed: the target is the plan's speed ``speed_preview_s`` ahead, never above ``max_speed_m_s``
+  (the speed the training data never exceeded: a network that extrapolates its own speed is not
+  followed past it). A PI controller turns the speed error into a desired acceleration, mapped onto
+  the vehicle's throttle and brake through its acceleration limits (``vtg_gym.expert.longitudinal.
+  SpeedController``, the expert's own), so the same gains serve the car and the motorcycle.
+* Stopping: where the plan comes to a stop (its speed falls below ``stop_speed_m_s``), the tracker
+  brakes at least hard enough to stand still there, ``v^2 / (2 d)``: a plan is a place to stop, not only
+  a speed, and a speed loop alone lags behind a sudden stop (a pedestrian stepping out).
 
 A trajectory is 22 points (x right [m], y forward [m], v [m/s]) in the body frame at the current step,
-``dt_s`` apart (2 control steps at 15 Hz), as VTGNet predicts them. Its origin is the vehicle origin
-(the centre of the wheelbase on the ground).
+``TRAJECTORY_DT_S`` apart (2 control steps at 15 Hz), as VTGNet predicts them. Its origin is the
+vehicle origin (the centre of the wheelbase on the ground).
 """
 
 from __future__ import annotations
@@ -17,6 +29,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from vtg_gym.expert.longitudinal import SpeedController
 from vtg_gym.vehicles.spec import VehicleSpec
 
 TRAJECTORY_DT_S = 2.0 / 15.0
@@ -26,32 +39,38 @@ TRAJECTORY_DT_S = 2.0 / 15.0
 class TrackerGains:
     """Gains of the trajectory tracker for one vehicle.
 
-    lookahead_min_m, lookahead_gain_s, lookahead_max_m: pure-pursuit look-ahead along the trajectory,
-        ``clip(min + gain * speed, min, max)`` [m, s, m].
+    lookahead_min_m, lookahead_gain_s, lookahead_max_m: pure-pursuit look-ahead along the trajectory
+        from the rear axle, ``clip(min + gain * speed, min, max)`` [m, s, m].
+    yaw_damping: steering correction per radian of difference between the pure-pursuit angle and the
+        angle the measured yaw rate implies [-] (0: none).
     speed_preview_s: the target speed is the trajectory's speed this far ahead [s].
-    kp, ki, kd: PID on the speed error, throttle per m/s [1/(m/s)], per m [1/m], per m/s^2 [s/m].
-    integral_limit: clamp of the integrated speed error [m].
-    brake_gain: brake per unit of negative PID output [-].
-    stop_speed_m_s: below this target and measured speed the vehicle holds the brake [m/s].
+    max_speed_m_s: the target speed never exceeds this [m/s] (40 km/h: the data's cruise speed).
+    kp_per_s, ki_per_s2: PI gains of the speed controller, desired acceleration per m/s of error
+        [1/s] and per m of integrated error [1/s^2].
+    integral_limit_m: clamp of the integrated speed error [m].
+    stop_speed_m_s: a target below this is a stop: the vehicle brakes to a standstill and holds [m/s].
     """
 
-    lookahead_min_m: float = 4.5
-    lookahead_gain_s: float = 0.5
-    lookahead_max_m: float = 12.0
-    speed_preview_s: float = 0.6
-    kp: float = 0.45
-    ki: float = 0.08
-    kd: float = 0.02
-    integral_limit: float = 6.0
-    brake_gain: float = 0.6
-    stop_speed_m_s: float = 0.4
+    lookahead_min_m: float = 3.0
+    lookahead_gain_s: float = 0.45
+    lookahead_max_m: float = 9.0
+    yaw_damping: float = 1.25
+    speed_preview_s: float = 0.4
+    max_speed_m_s: float = 40.0 / 3.6
+    kp_per_s: float = 2.5
+    ki_per_s2: float = 0.15
+    integral_limit_m: float = 4.0
+    stop_speed_m_s: float = 0.3
 
 
-#: Gains per vehicle name. The motorcycle accelerates harder and is shorter: softer speed gains and a
-#: shorter look-ahead.
+#: Gains per vehicle name (geometry and actuator limits come from the vehicle spec). The car uses the
+#: expert's own look-ahead and damping. Tracking a plan that starts at the vehicle is pursuit of a
+#: pursuit, slower back to the lane than the expert's pursuit of the route; the short motorcycle needs
+#: that sooner after a perturbation: a shorter look-ahead and more damping (the expert's own gains
+#: left it 1.5 m off its lane and into a kerb-side lamp in 2 of 20 NewVehicle-Empty episodes).
 TRACKER_GAINS: dict[str, TrackerGains] = {
     "car": TrackerGains(),
-    "motorcycle": TrackerGains(lookahead_min_m=3.5, lookahead_gain_s=0.45, lookahead_max_m=10.0, kp=0.3, ki=0.05),
+    "motorcycle": TrackerGains(lookahead_min_m=2.5, lookahead_gain_s=0.35, lookahead_max_m=7.0, yaw_damping=1.5),
 }
 
 
@@ -61,8 +80,24 @@ def gains_for(spec: VehicleSpec) -> TrackerGains:
     return TRACKER_GAINS[spec.name]
 
 
+class YawRate:
+    """The yaw rate [rad/s] from successive headings (the odometry's yaw), one per control step."""
+
+    def __init__(self, dt_s: float):
+        self.dt_s = dt_s
+        self._last: float | None = None
+
+    def reset(self) -> None:
+        self._last = None
+
+    def update(self, yaw: float) -> float:
+        rate = 0.0 if self._last is None else math.remainder(yaw - self._last, 2 * math.pi) / self.dt_s
+        self._last = float(yaw)
+        return rate
+
+
 class TrajectoryTracker:
-    """``act(trajectory[22, 3], speed) -> [steer, throttle, brake]`` once per control step."""
+    """``act(trajectory[22, 3], speed, yaw_rate) -> [steer, throttle, brake]`` once per control step."""
 
     def __init__(self, spec: VehicleSpec, gains: TrackerGains | None = None, dt_s: float = 1.0 / 15.0):
         self.spec = spec
@@ -71,45 +106,61 @@ class TrajectoryTracker:
         self.reset()
 
     def reset(self) -> None:
-        self._integral = 0.0
-        self._last_error: float | None = None
+        g = self.gains
+        self.speed = SpeedController(self.spec, g.kp_per_s, g.ki_per_s2, g.integral_limit_m)
+        self._last_steer = 0.0
 
-    def steer(self, trajectory: np.ndarray, speed: float) -> float:
-        """Pure pursuit from the rear axle towards the trajectory point one look-ahead away."""
+    def steer(self, trajectory: np.ndarray, speed: float, yaw_rate: float = 0.0) -> float:
+        """Pure pursuit from the rear axle towards the trajectory point one look-ahead away, damped by
+        the measured yaw rate [rad/s, left positive]."""
         g, spec = self.gains, self.spec
         pts = np.vstack([[0.0, 0.0], np.asarray(trajectory, dtype=float)[:, :2]])
         s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(pts, axis=0), axis=1))])
+        if s[-1] < 0.5:  # the plan is to stand still: leave the wheels where they are (mid-turn too)
+            return self._last_steer
         look = float(np.clip(g.lookahead_min_m + g.lookahead_gain_s * max(speed, 0.0), g.lookahead_min_m,
                              g.lookahead_max_m))
-        if s[-1] < 0.5:  # the plan is to stand still: keep the wheels straight
-            return 0.0
-        look = min(look, s[-1])
-        x_right = float(np.interp(look, s, pts[:, 0]))
-        y_fwd = float(np.interp(look, s, pts[:, 1])) + spec.wheelbase_m / 2  # from the rear axle
+        # The look-ahead is measured from the rear axle; the plan starts at the wheelbase centre.
+        along = look - spec.wheelbase_m / 2
+        if along > s[-1]:  # a short plan: extend it straight along its last heading
+            d = pts[-1] - pts[-2] if len(pts) > 1 else np.array([0.0, 1.0])
+            n = float(np.hypot(*d))
+            tip = pts[-1] + (along - s[-1]) * (d / n if n > 1e-6 else np.array([0.0, 1.0]))
+        else:
+            tip = np.array([np.interp(along, s, pts[:, 0]), np.interp(along, s, pts[:, 1])])
+        x_right, y_fwd = float(tip[0]), float(tip[1]) + spec.wheelbase_m / 2
         dist = math.hypot(x_right, y_fwd)
         if dist < 1e-3:
-            return 0.0
+            return self._last_steer
         alpha = math.atan2(-x_right, y_fwd)  # left positive, like the env's steering
         delta = math.atan2(2.0 * spec.wheelbase_m * math.sin(alpha), dist)
-        return float(np.clip(delta / spec.max_steer_rad, -1.0, 1.0))
+        if g.yaw_damping and speed > 1.0:
+            implied = math.atan(yaw_rate * spec.wheelbase_m / speed)
+            delta += g.yaw_damping * (delta - implied)
+        self._last_steer = float(np.clip(delta / spec.max_steer_rad, -1.0, 1.0))
+        return self._last_steer
 
     def target_speed(self, trajectory: np.ndarray) -> float:
+        """The plan's speed ``speed_preview_s`` ahead, within [0, max_speed_m_s] [m/s]."""
         t = TRAJECTORY_DT_S * np.arange(1, len(trajectory) + 1)
-        return float(np.interp(self.gains.speed_preview_s, t, np.asarray(trajectory, dtype=float)[:, 2]))
+        v = float(np.interp(self.gains.speed_preview_s, t, np.asarray(trajectory, dtype=float)[:, 2]))
+        return min(max(v, 0.0), self.gains.max_speed_m_s)
 
-    def act(self, trajectory: np.ndarray, speed: float) -> np.ndarray:
-        g = self.gains
-        target = max(self.target_speed(trajectory), 0.0)
-        steer = self.steer(trajectory, speed)
-        if target < g.stop_speed_m_s and speed < g.stop_speed_m_s + 0.5:
-            self._integral = 0.0
-            self._last_error = None
-            return np.array([steer, 0.0, 1.0], dtype=np.float32)
-        error = target - speed
-        self._integral = float(np.clip(self._integral + error * self.dt_s, -g.integral_limit, g.integral_limit))
-        deriv = 0.0 if self._last_error is None else (error - self._last_error) / self.dt_s
-        self._last_error = error
-        u = g.kp * error + g.ki * self._integral + g.kd * deriv
-        throttle = float(np.clip(u, 0.0, 1.0))
-        brake = float(np.clip(-u * g.brake_gain, 0.0, 1.0)) if u < -0.05 else 0.0
+    def stop_distance(self, trajectory: np.ndarray) -> float:
+        """Distance along the plan [m] to its first point slower than ``stop_speed_m_s`` (inf: no stop)."""
+        traj = np.asarray(trajectory, dtype=float)
+        slow = np.flatnonzero(traj[:, 2] < self.gains.stop_speed_m_s)
+        if not len(slow):
+            return math.inf
+        pts = np.vstack([[0.0, 0.0], traj[: slow[0] + 1, :2]])
+        return float(np.linalg.norm(np.diff(pts, axis=0), axis=1).sum())
+
+    def act(self, trajectory: np.ndarray, speed: float, yaw_rate: float = 0.0) -> np.ndarray:
+        target = self.target_speed(trajectory)
+        if target < self.gains.stop_speed_m_s:
+            target = 0.0
+        steer = self.steer(trajectory, speed, yaw_rate)
+        stop = self.stop_distance(trajectory)
+        min_decel = speed * speed / (2.0 * max(stop, 0.05)) if math.isfinite(stop) and speed > 0.0 else 0.0
+        throttle, brake = self.speed.control(target, speed, self.dt_s, min_decel=min_decel)
         return np.array([steer, throttle, brake], dtype=np.float32)

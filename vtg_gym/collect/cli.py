@@ -86,8 +86,28 @@ def build_parser() -> argparse.ArgumentParser:
                         "checked before collecting)")
     p.add_argument("--agent", default="expert", metavar="NAME",
                    help="registered agent (or 'module:factory') that drives; it must be privileged or see the camera")
+    p.add_argument("--agent-kwargs", type=json_object, default={}, metavar="JSON",
+                   help="keyword arguments of the agent's factory, e.g. '{\"checkpoint\": \"runs/vtgnet/best.pt\"}'")
+    p.add_argument("--labeller", default="expert", metavar="NAME",
+                   help="agent whose un-noised actions and plans are the labels; when --agent is another agent, "
+                        "that agent drives and the labeller labels the states it reaches (DAgger)")
+    p.add_argument("--takeover-offset", type=float, default=0.0, metavar="M",
+                   help="DAgger: the labeller drives while the agent is more than M metres off its lane centre, "
+                        "until back on the lane (0: never; the episode ends where the agent fails)")
+    p.add_argument("--takeover-hold", type=float, default=1.0, metavar="S",
+                   help="DAgger: seconds back on the lane (within M/4 and 0.1 rad) before the agent drives again")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     return p
+
+
+def json_object(text: str) -> dict:
+    try:
+        value = json.loads(text)
+    except json.JSONDecodeError as e:
+        raise argparse.ArgumentTypeError(f"not valid JSON ({e}): {text!r}") from None
+    if not isinstance(value, dict):
+        raise argparse.ArgumentTypeError(f"must be a JSON object like '{{\"key\": 1}}', got {text!r}")
+    return value
 
 
 def config_from_args(args: argparse.Namespace) -> CollectConfig:
@@ -114,7 +134,9 @@ def config_from_args(args: argparse.Namespace) -> CollectConfig:
         traffic=pick(traffic, kinds, "traffic kind", "--traffic"),
         weathers=pick(split_names(args.weathers), list(WEATHERS), "weather", "--weathers"),
         episodes_per_weather=args.episodes_per_weather, noise=args.noise, noise_period_s=args.noise_period,
-        resolution=tuple(args.resolution), route_length_m=(float(lo), float(hi)), seed=args.seed, agent=args.agent)
+        resolution=tuple(args.resolution), route_length_m=(float(lo), float(hi)), seed=args.seed, agent=args.agent,
+        agent_kwargs=dict(args.agent_kwargs), labeller=args.labeller, takeover_offset_m=args.takeover_offset,
+        takeover_s=args.takeover_hold)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -124,6 +146,15 @@ def main(argv: list[str] | None = None) -> int:
         from vtg_gym.agent import agent_spec
 
         agent_spec(cfg.agent)
+        agent_spec(cfg.labeller)
+        if cfg.dagger or cfg.agent_kwargs:  # fail here, before anything is written, on options it rejects
+            from vtg_gym.agent import make_agent
+
+            try:
+                make_agent(cfg.agent, **cfg.agent_kwargs)
+            except Exception as e:  # noqa: BLE001 - any failure to build the agent is the user's options
+                raise ValueError(f"cannot make agent {cfg.agent!r} with --agent-kwargs "
+                                 f"{json.dumps(cfg.agent_kwargs)}: {type(e).__name__}: {e}") from e
         if args.minari_id:
             from vtg_gym.dataset.minari_export import check_dataset_id
 

@@ -1,9 +1,13 @@
 """Recording one episode: the agent drives the AddNoise-wrapped env and every step is kept.
 
 Step ``t`` holds the observation at ``t`` (image, ego pose and speed, command, lane offset...) and
-what was done at ``t``: the applied action (noise included, after the env's clipping), the agent's own
-action (the label), the noise flag, the contact class of that step and its reward. The terminal
-observation is stored once as ``final/*``.
+what was done at ``t``: the applied action (noise included, after the env's clipping), the labeller's
+own action (the label), the labeller's plan (the trajectory label), the noise flag, who drove, the
+contact class of that step and its reward. The terminal observation is stored once as ``final/*``.
+
+Usually the expert drives and labels. For DAgger another agent (a learner) drives and the expert, acting
+on every step alongside it, labels the states the learner reaches; with a takeover threshold the
+expert drives whenever the learner strays too far, until the ego is back on its lane.
 """
 
 from __future__ import annotations
@@ -26,26 +30,62 @@ _COLLISION_CODE = {c.label: int(c) for c in CollisionClass}
 
 @dataclass
 class WorkerState:
-    """What a worker keeps between episodes: its env and its agent."""
+    """What a worker keeps between episodes: its env, its agent and (DAgger) its labeller."""
 
     envs: EnvCache
     agent: Agent
+    labeller: Agent | None = None
 
     def close(self) -> None:
         self.envs.close()
 
 
-def drive(env, agent: Agent, seed: int, record_images: bool = True, weather: str | None = None
+@dataclass(frozen=True)
+class Takeover:
+    """When the labeller takes the wheel from the agent: beyond ``offset_m`` from the lane centre (0:
+    never), until back within ``offset_m / 4`` and 0.1 rad of the lane heading for ``hold_s``."""
+
+    offset_m: float = 0.0
+    hold_s: float = 1.0
+
+    def update(self, taken: bool, calm_s: float, info: dict[str, Any], dt: float) -> tuple[bool, float]:
+        """(labeller drives, seconds back on the lane) after this step's ``info``."""
+        if self.offset_m <= 0:
+            return False, 0.0
+        off, head = abs(float(info["lane_offset_m"])), abs(float(info["heading_error_rad"]))
+        if not taken:
+            return off > self.offset_m, 0.0
+        calm_s = calm_s + dt if (off < self.offset_m / 4 and head < 0.1) else 0.0
+        return calm_s < self.hold_s, calm_s
+
+
+def drive(env, agent: Agent, seed: int, record_images: bool = True, weather: str | None = None,
+          labeller: Agent | None = None, takeover: Takeover = Takeover()
           ) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray], dict[str, Any]]:
     """Run one episode from ``env.reset(seed=seed)`` (in ``weather`` if given); return (steps, final
-    observation, last info)."""
+    observation, last info). ``labeller`` (default: ``agent`` itself) gives the labels; a labeller
+    with a ``plan()`` method (the expert) also gives the trajectory label ``expert_plan``."""
     obs, info = env.reset(seed=seed, options={"weather": weather} if weather else None)
     agent.reset(env)
+    if labeller is not None and labeller is not agent:
+        labeller.reset(env)
+    else:
+        labeller = agent
+    planner = getattr(labeller, "plan", None)
     rows: dict[str, list] = {k: [] for k in ("image", "position", "yaw", "speed", "command", "action", "expert_action",
                                              "noise", "collision", "lane_offset", "heading_error",
-                                             "route_completion", "reward", "time")}
+                                             "route_completion", "reward", "time", "expert_plan", "driver")}
+    taken, calm_s, dt = False, 0.0, float(env.unwrapped.config.dt)
     while True:
-        act = np.asarray(agent.act(obs, info), dtype=np.float32)
+        label = np.asarray(labeller.act(obs, info), dtype=np.float32)
+        if planner is not None:
+            rows["expert_plan"].append(planner())
+        if labeller is agent:
+            act, who = label, 0
+        else:  # the agent sees every step, also while the labeller drives (it keeps its own history)
+            mine = np.asarray(agent.act(obs, info), dtype=np.float32)
+            act, who = (label, 0) if taken else (mine, 1)
+        rows["driver"].append(who)
         nobs, reward, terminated, truncated, ninfo = env.step(act)
         if record_images:
             rows["image"].append(obs["image"])
@@ -54,7 +94,7 @@ def drive(env, agent: Agent, seed: int, record_images: bool = True, weather: str
         rows["speed"].append(info["speed"])
         rows["command"].append(obs["command"])
         rows["action"].append(ninfo["action_applied"])
-        rows["expert_action"].append(act)
+        rows["expert_action"].append(label)
         rows["noise"].append(ninfo["noise_active"])
         rows["collision"].append(_COLLISION_CODE[ninfo["collision"]])
         rows["lane_offset"].append(info["lane_offset_m"])
@@ -65,6 +105,8 @@ def drive(env, agent: Agent, seed: int, record_images: bool = True, weather: str
         obs, info = nobs, ninfo
         if terminated or truncated:
             break
+        if labeller is not agent:
+            taken, calm_s = takeover.update(taken, calm_s, info, dt)
     steps = {k: np.asarray(v) for k, v in rows.items() if v}
     final = {"image": obs["image"], "position": info["position"], "yaw": info["yaw"], "speed": info["speed"],
              "command": obs["command"]}
@@ -75,14 +117,16 @@ def record_episode(spec: EpisodeSpec, setup: tuple[str, CollectConfig], state: W
     """Pool job: record ``spec`` into the dataset at ``setup[0]``; return its summary and the worker state."""
     out, cfg = setup
     if state is None:
-        state = WorkerState(EnvCache(), make_agent(cfg.agent))
+        state = WorkerState(EnvCache(), make_agent(cfg.agent, **cfg.agent_kwargs),
+                            make_agent(cfg.labeller) if cfg.dagger else None)
     h, w = cfg.resolution
     # The weather is chosen per reset, so one env serves every weather of a town/vehicle/traffic.
     env = state.envs.get(cfg.noise_config, town=spec.town, vehicle=spec.vehicle, traffic=spec.traffic,
                          camera={"height": h, "width": w}, route_length_m=tuple(cfg.route_length_m),
                          camera_enabled=True)
     t0 = time.perf_counter()
-    steps, final, info = drive(env, state.agent, spec.seed, weather=spec.weather)
+    steps, final, info = drive(env, state.agent, spec.seed, weather=spec.weather, labeller=state.labeller,
+                               takeover=Takeover(cfg.takeover_offset_m, cfg.takeover_s))
     pos = steps["position"][:, :2]
     distance = float(np.linalg.norm(np.diff(np.concatenate([pos, final["position"][None, :2]]), axis=0), axis=1).sum())
     base = env.unwrapped
@@ -103,6 +147,9 @@ def record_episode(spec: EpisodeSpec, setup: tuple[str, CollectConfig], state: W
                                                                    "min_magnitude", "max_magnitude", "shape")},
         "condition_index": spec.index,
     }
+    if cfg.dagger:
+        attrs["labeller"] = cfg.labeller
+        attrs["agent_steps"] = int(steps["driver"].sum())
     write_episode(out, spec.episode_id, steps, attrs, final=final)
     attrs["episode_id"] = spec.episode_id
     attrs["wall_s"] = time.perf_counter() - t0

@@ -51,7 +51,16 @@ class CollectConfig:
     resolution: camera (height, width) [px].
     route_length_m: (min, max) random route length [m].
     seed: the run's seed.
-    agent: the registered agent that drives (the expert).
+    agent: the registered agent that drives (the expert); agent_kwargs: passed to its factory (e.g. a
+        checkpoint for a learned agent).
+    labeller: the agent whose un-noised action (``expert_action``) and plan (``expert_plan``) are the
+        labels: the expert. When ``agent`` is another agent (DAgger: the learner drives, the expert
+        labels the states it reaches), the labeller acts on every step too but only drives while it
+        has taken over.
+    takeover_offset_m: DAgger only: when the agent strays more than this from the lane centre [m], the
+        labeller drives until the ego is back within ``takeover_offset_m / 4`` and heading within 0.1 rad
+        for ``takeover_s`` (0: never take over; the episode ends where the agent fails).
+    takeover_s: how long the ego must be back on its lane before the agent drives again [s].
     """
 
     towns: tuple[str, ...] = ("Town01",)
@@ -65,10 +74,22 @@ class CollectConfig:
     route_length_m: tuple[float, float] = (200.0, 500.0)
     seed: int = 0
     agent: str = "expert"
+    agent_kwargs: dict = field(default_factory=dict)
+    labeller: str = "expert"
+    takeover_offset_m: float = 0.0
+    takeover_s: float = 1.0
     noise_config: NoiseConfig = field(init=False)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "noise_config", NoiseConfig(period_s=self.noise_period_s, enabled=self.noise))
+        if self.takeover_offset_m < 0 or self.takeover_s < 0:
+            raise ValueError(f"takeover_offset_m and takeover_s must be >= 0, got {self.takeover_offset_m}, "
+                             f"{self.takeover_s}")
+
+    @property
+    def dagger(self) -> bool:
+        """Whether another agent drives while the labeller labels."""
+        return self.agent != self.labeller
 
     def to_json(self) -> dict:
         d = dataclasses.asdict(self)

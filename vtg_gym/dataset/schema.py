@@ -41,6 +41,16 @@ STEP_FIELDS: dict[str, Field] = {
     "time": Field("float64", (), "simulated time since reset [s]"),
 }
 
+#: Per-step arrays a writer may add (the collector always does): read them with ``name in ep.keys()``.
+OPTIONAL_STEP_FIELDS: dict[str, Field] = {
+    "expert_plan": Field("float32", (22, 3), "the expert's intended trajectory from this step "
+                                             "(vtg_gym.expert.plan): 22 points 2 steps apart, (x right [m], "
+                                             "y forward [m], v [m/s]) in the body frame: the trajectory label "
+                                             "in any state, whoever drives"),
+    "driver": Field("int8", (), "who chose this step's action: 0 the labeller (the expert), 1 the agent "
+                                "being trained (DAgger collection)"),
+}
+
 #: Episode-level attributes (JSON-serialisable), written next to the arrays.
 EPISODE_ATTRS: dict[str, str] = {
     "episode_id": "index of the episode in its dataset",
@@ -66,6 +76,8 @@ EPISODE_ATTRS: dict[str, str] = {
     "noise_events": "number of AddNoise perturbations begun in the episode",
     "noise_config": "the AddNoise options: period, durations, magnitudes, shape",
     "condition_index": "index of the episode among those of its (town, vehicle, traffic, weather)",
+    "labeller": "the agent whose actions and plans are the labels, when another agent drives (DAgger)",
+    "agent_steps": "steps on which the agent (not the labeller) chose the action",
 }
 
 #: The observation after the last step (the episode's terminal observation), stored once per episode
@@ -75,19 +87,27 @@ FINAL_FIELDS = ("image", "position", "yaw", "speed", "command")
 OUTCOMES = ("success", "collision", "timeout", "off_route")
 
 
+def field_spec(name: str) -> Field:
+    """The ``Field`` of a required or optional per-step array."""
+    return STEP_FIELDS[name] if name in STEP_FIELDS else OPTIONAL_STEP_FIELDS[name]
+
+
 def validate_steps(steps: dict[str, np.ndarray]) -> int:
-    """Check that ``steps`` has every field with a consistent length; return that length.
+    """Check that ``steps`` has every required field (and only known optional ones) with a consistent
+    length; return that length.
 
     Raises ValueError naming the missing, unknown or malformed field.
     """
     missing = sorted(set(STEP_FIELDS) - set(steps))
-    unknown = sorted(set(steps) - set(STEP_FIELDS))
+    unknown = sorted(set(steps) - set(STEP_FIELDS) - set(OPTIONAL_STEP_FIELDS))
     if missing or unknown:
-        raise ValueError(f"episode fields: missing {missing}, unknown {unknown}; expected {sorted(STEP_FIELDS)}")
+        raise ValueError(f"episode fields: missing {missing}, unknown {unknown}; expected {sorted(STEP_FIELDS)} "
+                         f"and optionally {sorted(OPTIONAL_STEP_FIELDS)}")
     lengths = {name: len(arr) for name, arr in steps.items()}
     if len(set(lengths.values())) != 1:
         raise ValueError(f"episode fields have different lengths: {lengths}")
-    for name, spec in STEP_FIELDS.items():
+    for name in steps:
+        spec = field_spec(name)
         arr = np.asarray(steps[name])
         want = spec.shape
         got = arr.shape[1:]

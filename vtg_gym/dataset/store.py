@@ -24,7 +24,7 @@ from typing import Any
 
 import numpy as np
 
-from vtg_gym.dataset.schema import FINAL_FIELDS, STEP_FIELDS, validate_steps
+from vtg_gym.dataset.schema import FINAL_FIELDS, OPTIONAL_STEP_FIELDS, STEP_FIELDS, field_spec, validate_steps
 
 FORMAT = "vtg_gym.episodes"
 FORMAT_VERSION = 1
@@ -55,10 +55,12 @@ def create(root: str | os.PathLike, meta: dict[str, Any] | None = None) -> Path:
 
 def write_episode(root: str | os.PathLike, episode_id: int, steps: dict[str, np.ndarray], attrs: dict[str, Any],
                   final: dict[str, np.ndarray] | None = None) -> Path:
-    """Write one episode atomically. ``steps`` must hold every field of ``STEP_FIELDS``; ``final``
+    """Write one episode atomically. ``steps`` must hold every field of ``STEP_FIELDS`` (and may hold
+    those of ``OPTIONAL_STEP_FIELDS``); ``final``
     (optional) the terminal observation's fields of ``FINAL_FIELDS`` (without a time axis)."""
     validate_steps(steps)
-    arrays = {name: np.asarray(steps[name], dtype=STEP_FIELDS[name].dtype) for name in STEP_FIELDS}
+    names = list(STEP_FIELDS) + [n for n in OPTIONAL_STEP_FIELDS if n in steps]
+    arrays = {name: np.asarray(steps[name], dtype=field_spec(name).dtype) for name in names}
     for name, value in (final or {}).items():
         if name not in FINAL_FIELDS:
             raise ValueError(f"final observation field {name!r} is not one of {list(FINAL_FIELDS)}")

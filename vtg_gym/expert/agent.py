@@ -15,6 +15,7 @@ from vtg_gym.expert.longitudinal import SpeedController, curve_speed_limit, rout
 from vtg_gym.expert.junctions import JunctionSpan, junction_gate, route_junctions
 from vtg_gym.expert.obstacles import NO_LIMIT, ObstacleLimit, combine, obstacle_limit, sweep_limit
 from vtg_gym.expert.paths import arrival_times, ego_size, rollout, route_poses
+from vtg_gym.expert.plan import PlanConfig, expert_plan
 from vtg_gym.strict import check_keys
 from vtg_gym.traffic.base import Obstacle
 from vtg_gym.world.collision import CollisionClass
@@ -33,6 +34,7 @@ class ExpertDecision:
     reason: str = ""  # what set the obstacle limit: "path", "sweep", "yield", "gate" or "" (nothing)
     deadlock_breaker: bool = False  # creeping on out of a standoff (see ExpertConfig.deadlock_wait_s)
     blocker: Obstacle | None = None  # whom the obstacle limit is for (None: nobody, or the junction gate)
+    required_decel_m_s2: float = 0.0  # braking harder than comfortable that the obstacle limit needs [m/s^2]
 
 
 class ExpertAgent:
@@ -60,6 +62,7 @@ class ExpertAgent:
         self._standing_s = 0.0
         self._breaker_left_m = 0.0
         self.last: ExpertDecision | None = None
+        self._last_state = None
 
     def reset(self, env: gym.Env) -> None:
         base = env.unwrapped
@@ -80,6 +83,7 @@ class ExpertAgent:
         self._standing_s = 0.0
         self._breaker_left_m = 0.0
         self.last = None
+        self._last_state = None
 
     def act(self, obs: dict[str, Any] | None = None, info: dict[str, Any] | None = None) -> np.ndarray:
         if self._env is None:
@@ -142,8 +146,16 @@ class ExpertAgent:
         need = ob.required_decel_m_s2 if ob.required_decel_m_s2 > cfg.comfort_decel_m_s2 else 0.0
         throttle, brake = self._speed.control(target, v, st.config.dt, min_decel=need)
         self.last = ExpertDecision(target, v_curve, ob.speed_m_s, ob.distance_m, ld, delta,
-                                   reason if np.isfinite(ob.speed_m_s) else "", breaker, ob.blocker)
+                                   reason if np.isfinite(ob.speed_m_s) else "", breaker, ob.blocker, need)
+        self._last_state = st
         return np.array([steer, throttle, brake], dtype=np.float32)
+
+    def plan(self, plan_config: PlanConfig | None = None) -> np.ndarray:
+        """The trajectory the expert intends from this step's state (``vtg_gym.expert.plan``): [22, 3]
+        (x right, y forward [m], v [m/s]) in the body frame. Call after ``act`` on the same step."""
+        if self._last_state is None:
+            raise RuntimeError("call ExpertAgent.act() on this step before plan()")
+        return expert_plan(self, self._last_state, plan_config or PlanConfig())
 
     def _may_wait_for_us(self, ob: Obstacle, ego_yaw: float) -> bool:
         """A standing vehicle not going our way (not a queue ahead of us): it may be waiting for us."""

@@ -21,7 +21,7 @@ from vtg_gym.routing.route import Route
 from vtg_gym.traffic import obb
 from vtg_gym.traffic.base import Obstacle
 
-__all__ = ["ego_size", "route_poses", "rollout", "predict", "within_reach", "first_hit", "arrival_times"]
+__all__ = ["ego_size", "route_poses", "pursue", "rollout", "predict", "within_reach", "first_hit", "arrival_times"]
 
 
 def ego_size(spec) -> tuple[float, float]:
@@ -39,17 +39,16 @@ def route_poses(route: Route, s_centre: float, length_m: float) -> tuple[np.ndar
     return route.xy[lo:hi], route.yaw[lo:hi], route.s[lo:hi] - s_centre
 
 
-def rollout(route: Route, rear_xy: np.ndarray, yaw: float, s_rear: float, speed: float, wheelbase_m: float,
-            max_steer_rad: float, lookahead: tuple[float, float, float], length_m: float,
-            steps: int = 12) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The ego's intended path: ``steps`` poses over ``length_m`` of travel of a kinematic bicycle that
-    steers by pure pursuit at the look-ahead of ``speed`` (``lookahead`` = min, gain, max as in
-    ``ExpertConfig``). Returns footprint centres (K, 2), headings (K,) and distances travelled (K,),
-    the first pose being where the ego is."""
-    ds = length_m / steps
-    ld = lookahead_distance(speed, *lookahead)
+def pursue(route: Route, rear_xy: np.ndarray, yaw: float, s_rear: float, step_m: np.ndarray,
+           lookahead_m: np.ndarray, wheelbase_m: float, max_steer_rad: float) -> tuple[np.ndarray, np.ndarray]:
+    """A kinematic bicycle steered by pure pursuit back onto the route: from the rear axle at
+    ``rear_xy``/``yaw`` (route progress ``s_rear``), step ``k`` travels ``step_m[k]`` [m] on the exact arc
+    that steers at the point ``lookahead_m[k]`` ahead on the route (the steering angle clipped to
+    ``max_steer_rad``). Returns footprint centres (K+1, 2) (the centre of the wheelbase) and headings
+    (K+1,), the first pose being where the ego is."""
     x, y = float(rear_xy[0]), float(rear_xy[1])
     yaw = float(yaw)
+    steps = len(step_m)
     centres, yaws = np.empty((steps + 1, 2)), np.empty(steps + 1)
     half = wheelbase_m / 2.0
     for k in range(steps + 1):
@@ -57,7 +56,10 @@ def rollout(route: Route, rear_xy: np.ndarray, yaw: float, s_rear: float, speed:
         centres[k, 0], centres[k, 1], yaws[k] = x + c * half, y + s * half, yaw
         if k == steps:
             break
-        tx, ty = point_at(route, s_rear + ld)
+        ds = float(step_m[k])
+        if ds <= 0.0:
+            continue
+        tx, ty = point_at(route, s_rear + float(lookahead_m[k]))
         rx, ry = tx - x, ty - y
         fx, fy = c * rx + s * ry, -s * rx + c * ry  # the target in the vehicle frame
         alpha = math.atan2(fy, fx)
@@ -72,6 +74,20 @@ def rollout(route: Route, rear_xy: np.ndarray, yaw: float, s_rear: float, speed:
             yaw = new
         # progress along the route: the step projected on the route's heading there
         s_rear += ds * max(math.cos(yaw - float(route.yaw[route.index_at(s_rear)])), 0.0)
+    return centres, yaws
+
+
+def rollout(route: Route, rear_xy: np.ndarray, yaw: float, s_rear: float, speed: float, wheelbase_m: float,
+            max_steer_rad: float, lookahead: tuple[float, float, float], length_m: float,
+            steps: int = 12) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The ego's intended path: ``steps`` poses over ``length_m`` of travel of a kinematic bicycle that
+    steers by pure pursuit at the look-ahead of ``speed`` (``lookahead`` = min, gain, max as in
+    ``ExpertConfig``). Returns footprint centres (K, 2), headings (K,) and distances travelled (K,),
+    the first pose being where the ego is."""
+    ds = length_m / steps
+    ld = lookahead_distance(speed, *lookahead)
+    centres, yaws = pursue(route, rear_xy, yaw, s_rear, np.full(steps, ds), np.full(steps, ld), wheelbase_m,
+                           max_steer_rad)
     return centres, yaws, np.arange(steps + 1) * ds
 
 

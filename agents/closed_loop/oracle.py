@@ -1,0 +1,44 @@
+"""``ExpertPlanAgent``: the expert's own plan, tracked like a network's plan (the tracker check).
+
+Each step the privileged expert decides as usual, but instead of its action the agent drives by the
+trajectory the expert intends (``vtg_gym.expert.plan``: the label trajectory models learn) through the
+same ``TrajectoryTracker`` that drives VTGNet. A perfect trajectory network would drive like this; if it
+fails a task, the tracker or the label is to blame, not the network.
+
+    python -m vtg_gym.benchmark --agent expert_plan
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from agents.closed_loop.tracker import TrajectoryTracker, YawRate, gains_for
+from vtg_gym.expert import ExpertAgent
+
+
+class ExpertPlanAgent:
+    """Track the expert's plan with the per-vehicle tracker. ``last_plan`` is the latest plan [22, 3]."""
+
+    needs_camera = False
+
+    def __init__(self, **expert_options: Any):
+        self.expert = ExpertAgent(**expert_options)
+        self.tracker: TrajectoryTracker | None = None
+        self.last_plan: np.ndarray | None = None
+
+    def reset(self, env: Any) -> None:
+        self.expert.reset(env)
+        spec = env.unwrapped.vehicle_spec
+        self.tracker = TrajectoryTracker(spec, gains_for(spec), dt_s=env.unwrapped.config.dt)
+        self.yaw_rate = YawRate(env.unwrapped.config.dt)
+
+    def act(self, obs: dict[str, Any], info: dict[str, Any]) -> np.ndarray:
+        if self.tracker is None:
+            raise RuntimeError("call reset(env) before act()")
+        self.expert.act(obs, info)
+        self.last_plan = self.expert.plan()
+        speed = float(np.asarray(obs["speed"]).reshape(-1)[0])
+        yaw_rate = self.yaw_rate.update(float(obs["odometry"][2]))
+        return self.tracker.act(self.last_plan.astype(np.float64), speed, yaw_rate)
