@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from agents.baselines import CnnFc, CnnFcConfig, CnnLstm, CnnLstmConfig, CnnStateFc, CnnStateFcConfig
 from agents.cilrs import CILRS, CILRSConfig
+from agents.frame_planner import FramePlanner, FramePlannerConfig
 from agents.registry import ModelSpec, register
 from agents.vtgnet import M0, M1, M2, M3, VTGNet, VTGNetConfig
 
@@ -25,3 +26,5 @@ register(ModelSpec("cilrs", "CILRS: image + speed -> control per command; noise-
                    CILRSConfig, CILRS, "control", "noise_free"))
 register(ModelSpec("cilrs_pp", "CILRS++: CILRS trained on all samples incl. recovery (expert labels)",
                    CILRSConfig, CILRS, "control", "all"))
+register(ModelSpec("frame_planner", "frame planner: one frame + speed + command -> the expert's plan and lane pose; "
+                   "pretrains the frame encoder (--init-encoder)", FramePlannerConfig, FramePlanner, "frame", "plan"))

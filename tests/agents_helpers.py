@@ -13,6 +13,7 @@ import torch
 
 from agents.baselines import CnnFcConfig, CnnLstmConfig, CnnStateFcConfig
 from agents.cilrs import CILRSConfig
+from agents.frame_planner import FramePlannerConfig
 from agents.data.synthetic import SyntheticConfig, write_fixture
 from agents.vtgnet import VTGNetConfig
 
@@ -37,6 +38,7 @@ def tiny_config(name: str, **kw):
                                         "speed_head_hidden": 16, **kw}),
     }
     table["cilrs_pp"] = table["cilrs"]
+    table["frame_planner"] = lambda: FramePlannerConfig(**{**TINY_ENCODER, "speed_dim": 8, "head_hidden": 16, **kw})
     return table[name]()
 
 

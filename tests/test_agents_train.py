@@ -157,7 +157,7 @@ def _tiny_training(name: str, steps: int):
     torch.manual_seed(0)
     path = fixture_dataset(episodes=1, steps=110, noise=False, seed=7)
     data = OfflineData(path, (H, W), ratios=(1, 0, 0), seed=0)
-    cfg = TrainConfig(model=name, data=path, out="unused", batch_size=12, clip_len=6, lr=3e-3, seed=0)
+    cfg = TrainConfig(model=name, data=path, out="unused", batch_size=12, clip_len=6, lr=3e-3, seed=0, labels="future")
     task = TrajectoryTask(cfg, "trajectory")
     model = registry.get(name).make(tiny_config(name))
     task.fit_normalizers(model, data)

@@ -84,19 +84,24 @@ def test_split_is_by_episode_seeded_and_7_1_2():
         split_sizes(10, (1, 2))
 
 
-def test_offline_data_and_printed_statistics():
+@pytest.mark.parametrize("labels", ["future", "plan"])
+def test_offline_data_and_printed_statistics(labels):
     path = fixture_dataset()
     data = OfflineData(path, (H, W), seed=0)
     assert sorted(i for idx in data.splits.values() for i in idx) == list(range(5))
     ep = data.episodes[data.splits["train"][0]]
     assert ep.frames.shape == (len(ep), 3, H, W)
-    task = TrajectoryTask(TrainConfig(model="vtgnet", data=path, out="unused"), "trajectory")
+    assert ep.plan.shape == (len(ep), 22, 3)
+    task = TrajectoryTask(TrainConfig(model="vtgnet", data=path, out="unused", labels=labels), "trajectory")
     text = task.describe(data)
-    for row in ("command turn_left", "command turn_right", "command keep_straight", "masked: noise in future"):
+    rows = ["command turn_left", "command turn_right", "command keep_straight"]
+    for row in rows + (["masked: noise in future"] if labels == "future" else []):
         assert row in text
+    assert ("masked: noise in future" in text) == (labels == "future")
     for weather in data.weathers():
         assert f"weather {weather}" in text
-    train_valid = sum(int(e.windows.valid.sum()) for e in data.split("train"))
+    # future labels: windows clean of noise; plans: every step (perturbed ones too)
+    train_valid = sum(int(e.windows.valid.sum()) if labels == "future" else len(e) for e in data.split("train"))
     straight_line = next(line for line in text.splitlines() if "keep_straight" in line)
     left = next(line for line in text.splitlines() if "turn_left" in line)
     right = next(line for line in text.splitlines() if "turn_right" in line)

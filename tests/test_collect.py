@@ -35,6 +35,7 @@ def test_recorded_fields_and_attributes(small):
     ds = load(small)
     assert len(ds) == 2
     for ep, weather in zip(ds, ("clear_day", "rainy_sunset")):
+        assert ep["expert_plan"].shape == (len(ep), 22, 3) and np.all(ep["driver"] == 0)
         a = ep.attrs
         assert (a["town"], a["vehicle"], a["traffic"], a["weather"], a["noise"]) == ("Town01", "car", "empty", weather, True)
         assert a["outcome"] == "success" and a["steps"] == len(ep) and a["noise_events"] >= 1
@@ -98,7 +99,8 @@ def test_help_documents_every_option(capsys):
         main(["--help"])
     text = capsys.readouterr().out
     for flag in ("--out", "--episodes-per-weather", "--towns", "--vehicles", "--traffic", "--weathers", "--noise",
-                 "--no-noise", "--resolution", "--workers", "--seed", "--resume", "--minari-id"):
+                 "--no-noise", "--resolution", "--workers", "--seed", "--resume", "--minari-id", "--agent-kwargs",
+                 "--labeller", "--takeover-offset", "--takeover-hold"):
         assert flag in text
 
 

@@ -98,15 +98,16 @@ def pack_batches(clips: Sequence[Clip], batch_size: int, rng: np.random.Generato
 
 @dataclass
 class TrajectoryBatch:
-    """Windows sharing a pool of distinct frames."""
+    """Windows sharing a pool of distinct frames (or, with a frozen trunk, of their pooled features)."""
 
-    frames: torch.Tensor       # [F,3,H,W] uint8, each distinct frame once
+    frames: torch.Tensor       # [F,3,H,W] uint8, each distinct frame once; [F,P] features when ``pooled``
     frame_index: torch.Tensor  # [B,12] long: frames of window b
     motions: torch.Tensor      # [B,12,3] float32
     command: torch.Tensor      # [B] long
     target: torch.Tensor       # [B,22,3] float32
     episode: np.ndarray        # [B] episode index
     step: np.ndarray           # [B] step t
+    pooled: bool = False       # ``frames`` holds cached pooled trunk features, not pixels
 
     def __len__(self) -> int:
         return int(self.command.shape[0])
@@ -116,21 +117,25 @@ class TrajectoryBatch:
         return self.frames[self.frame_index]
 
 
-def build_trajectory_batch(episodes: Sequence[EpisodeData], clips: Sequence[Clip]) -> TrajectoryBatch:
-    """Gather the frames, motions and labels of ``clips`` (``episodes`` indexed by ``Clip.episode``)."""
+def build_trajectory_batch(episodes: Sequence[EpisodeData], clips: Sequence[Clip],
+                           targets_of: Callable[[EpisodeData], np.ndarray] | None = None) -> TrajectoryBatch:
+    """Gather the frames (or cached pooled features), motions and labels of ``clips`` (``episodes``
+    indexed by ``Clip.episode``). ``targets_of(ep)`` [T,22,3] gives the labels (default: the futures)."""
     pools, indices, motions, targets, cmds, eps, steps = [], [], [], [], [], [], []
     base = 0
+    pooled = bool(clips) and episodes[clips[0].episode].pooled is not None
     for clip in clips:
         ep = episodes[clip.episode]
-        if ep.frames is None:
+        source = ep.pooled if pooled else ep.frames
+        if source is None:
             raise ValueError(f"episode {clip.episode} has no frames loaded")
         needed = past_steps(clip.steps)
         distinct, inverse = np.unique(needed, return_inverse=True)
-        pools.append(ep.frames[torch.from_numpy(distinct)])
+        pools.append(source[torch.from_numpy(distinct)])
         indices.append(inverse.reshape(needed.shape) + base)
         base += distinct.size
         motions.append(ep.windows.motions[clip.steps])
-        targets.append(ep.windows.future[clip.steps])
+        targets.append((ep.windows.future if targets_of is None else targets_of(ep))[clip.steps])
         cmds.append(ep.command[clip.steps])
         eps.append(np.full(clip.steps.size, clip.episode))
         steps.append(clip.steps)
@@ -142,6 +147,7 @@ def build_trajectory_batch(episodes: Sequence[EpisodeData], clips: Sequence[Clip
         target=torch.from_numpy(np.concatenate(targets)),
         episode=np.concatenate(eps),
         step=np.concatenate(steps),
+        pooled=pooled,
     )
 
 
@@ -158,6 +164,37 @@ class ControlBatch:
 
     def __len__(self) -> int:
         return int(self.command.shape[0])
+
+
+@dataclass
+class FrameBatch:
+    """Single-frame samples with the expert's plan and the lane pose (the frame planner)."""
+
+    images: torch.Tensor   # [B,3,H,W] uint8
+    speed: torch.Tensor    # [B] float32 m/s
+    command: torch.Tensor  # [B] long
+    plan: torch.Tensor     # [B,22,3] float32
+    lane: torch.Tensor     # [B,2] float32: lane offset [m], heading error [rad]
+
+    def __len__(self) -> int:
+        return int(self.command.shape[0])
+
+
+def build_frame_batch(episodes: Sequence[EpisodeData], pairs: np.ndarray) -> FrameBatch:
+    """Gather images, speeds, commands, plans and lane poses of (episode, step) ``pairs`` [B,2]."""
+    images, speed, cmd, plan, lane = [], [], [], [], []
+    for e, t in pairs:
+        ep = episodes[int(e)]
+        if ep.frames is None or ep.plan is None:
+            raise ValueError(f"episode {int(e)} has no frames or no plans loaded")
+        images.append(ep.frames[int(t)])
+        speed.append(ep.speed[t])
+        cmd.append(ep.command[t])
+        plan.append(ep.plan[t])
+        lane.append((ep.lane_offset[t], ep.heading_error[t]))
+    return FrameBatch(torch.stack(images), torch.tensor(np.asarray(speed, np.float32)),
+                      torch.tensor(np.asarray(cmd)).long(), torch.from_numpy(np.asarray(plan, np.float32)),
+                      torch.tensor(np.asarray(lane, np.float32)))
 
 
 def control_samples(episodes: Sequence[EpisodeData], mask: Callable[[EpisodeData], np.ndarray]) -> np.ndarray:

@@ -1,5 +1,9 @@
 """An offline dataset ready for training: episodes with their windows, frames at the network's input
-size, and the seeded 7:1:2 split by episode."""
+size, and the seeded 7:1:2 split by episode.
+
+Several dataset directories (e.g. the expert's data and DAgger rounds) open as one: each is split on
+its own with the same seed, so adding a dataset never moves an episode of another between splits.
+"""
 
 from __future__ import annotations
 
@@ -28,6 +32,10 @@ class EpisodeData:
     expert_action: np.ndarray  # [T,3] float32: steer, throttle, brake
     windows: EpisodeWindows
     frames: torch.Tensor | None = field(default=None, repr=False)  # [T,3,H,W] uint8
+    plan: np.ndarray | None = field(default=None, repr=False)  # [T,22,3] float32: the expert's plan (label)
+    lane_offset: np.ndarray | None = field(default=None, repr=False)    # [T] float32, m (left positive)
+    heading_error: np.ndarray | None = field(default=None, repr=False)  # [T] float32, rad
+    pooled: torch.Tensor | None = field(default=None, repr=False)  # [T,P] float16: a frozen trunk's features
 
     @property
     def weather(self) -> str:
@@ -42,21 +50,29 @@ class EpisodeData:
 
 
 class OfflineData:
-    """Episodes of a ``vtg_gym.dataset`` directory, split 7:1:2 (or ``ratios``) by episode with ``seed``.
+    """Episodes of one or more ``vtg_gym.dataset`` directories, each split 7:1:2 (or ``ratios``) by
+    episode with ``seed``.
 
     ``frame_size`` (H, W) is the network input; frames are loaded (and resized) only for the episodes
     of ``frame_splits``, so an evaluation does not hold the training images.
     """
 
-    def __init__(self, path: str | os.PathLike, frame_size: tuple[int, int] | None,
+    def __init__(self, path: str | os.PathLike | Sequence[str | os.PathLike], frame_size: tuple[int, int] | None,
                  ratios: Sequence[float] = (0.7, 0.1, 0.2), seed: int = 0,
                  frame_splits: Iterable[str] = SPLITS):
         from vtg_gym.dataset import load  # the dataset format belongs to vtg_gym
 
-        self.path = os.fspath(path)
-        self.dataset = load(path)
-        if len(self.dataset) == 0:
-            raise ValueError(f"dataset {self.path} has no episodes")
+        paths = [path] if isinstance(path, (str, os.PathLike)) else list(path)
+        if not paths:
+            raise ValueError("no dataset given")
+        self.paths = [os.fspath(p) for p in paths]
+        self.path = ", ".join(self.paths)
+        datasets = [load(p) for p in self.paths]
+        for p, ds in zip(self.paths, datasets):
+            if len(ds) == 0:
+                raise ValueError(f"dataset {p} has no episodes")
+        #: (dataset, index within it) of every episode, in order
+        self._where = [(ds, i) for ds in datasets for i in range(len(ds))]
         self.frame_size = frame_size
         self.ratios = tuple(float(r) for r in ratios)
         self.seed = seed
@@ -65,23 +81,31 @@ class OfflineData:
         if unknown:
             raise ValueError(f"unknown splits {sorted(unknown)}; valid: {SPLITS}")
         self.episodes: list[EpisodeData] = []
-        raw_weather: list[str] = []
         # Reading an episode decompresses all of it; convert its frames while it is in memory and drop
         # those of splits not asked for once the split (which needs every episode's weather) is known.
         convert = frame_size is not None and bool(frame_splits)
-        for i in range(len(self.dataset)):
-            ep = self.dataset[i]
-            raw_weather.append(str(ep.attrs.get("weather", "unknown")))
-            self.episodes.append(EpisodeData(
-                index=i, attrs=dict(ep.attrs),
-                speed=np.asarray(ep["speed"], np.float32),
-                command=np.asarray(ep["command"], np.int64),
-                noise=np.asarray(ep["noise"], bool),
-                expert_action=np.asarray(ep["expert_action"], np.float32),
-                windows=episode_windows(ep["position"], ep["yaw"], ep["speed"], ep["noise"]),
-                frames=to_model_frames(ep["image"], *frame_size) if convert else None,
-            ))
-        self.splits = split_episodes(raw_weather, self.ratios, seed)
+        self.splits = {s: [] for s in SPLITS}
+        for ds in datasets:
+            base = len(self.episodes)
+            raw_weather: list[str] = []
+            for i in range(len(ds)):
+                ep = ds[i]
+                raw_weather.append(str(ep.attrs.get("weather", "unknown")))
+                keys = ep.keys()
+                self.episodes.append(EpisodeData(
+                    index=base + i, attrs=dict(ep.attrs),
+                    speed=np.asarray(ep["speed"], np.float32),
+                    command=np.asarray(ep["command"], np.int64),
+                    noise=np.asarray(ep["noise"], bool),
+                    expert_action=np.asarray(ep["expert_action"], np.float32),
+                    windows=episode_windows(ep["position"], ep["yaw"], ep["speed"], ep["noise"]),
+                    frames=to_model_frames(ep["image"], *frame_size) if convert else None,
+                    plan=np.asarray(ep["expert_plan"], np.float32) if "expert_plan" in keys else None,
+                    lane_offset=np.asarray(ep["lane_offset"], np.float32),
+                    heading_error=np.asarray(ep["heading_error"], np.float32),
+                ))
+            for name, idx in split_episodes(raw_weather, self.ratios, seed).items():
+                self.splits[name] += [base + i for i in idx]
         self.split_of = {i: s for s, idx in self.splits.items() for i in idx}
         for ep in self.episodes:
             if self.split_of[ep.index] not in frame_splits:
@@ -93,12 +117,13 @@ class OfflineData:
         if ep.frames is None:
             if self.frame_size is None:
                 raise ValueError("this OfflineData was opened without a frame size")
-            ep.frames = to_model_frames(self.dataset[index]["image"], *self.frame_size)
+            ep.frames = to_model_frames(self.raw_images(index), *self.frame_size)
         return ep.frames
 
     def raw_images(self, index: int) -> np.ndarray:
         """The episode's camera images at their recorded size, uint8 [T,H,W,3] (read from disk)."""
-        return np.asarray(self.dataset[index]["image"])
+        ds, i = self._where[index]
+        return np.asarray(ds[i]["image"])
 
     def split(self, name: str) -> list[EpisodeData]:
         if name not in self.splits:

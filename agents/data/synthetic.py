@@ -296,6 +296,7 @@ def simulate_episode(cfg: SyntheticConfig, episode: int) -> tuple[dict[str, np.n
         y += v * math.sin(yaw) * dt
     steps = {k: np.asarray(val) for k, val in rec.items()}
     n = cfg.steps
+    steps["expert_plan"] = _plans(steps, dt)
     steps["collision"] = np.zeros(n, np.int8)
     steps["reward"] = np.zeros(n, np.float32)
     attrs = {
@@ -307,6 +308,23 @@ def simulate_episode(cfg: SyntheticConfig, episode: int) -> tuple[dict[str, np.n
                    "pitch_deg": cfg.pitch_deg},
     }
     return steps, attrs
+
+
+def _plans(steps: dict[str, np.ndarray], dt: float) -> np.ndarray:
+    """A stand-in for the expert's plan (``expert_plan``): the future this episode drives, continued
+    at constant velocity past its end (the fixture has no expert to ask from perturbed states)."""
+    from agents.data.windows import episode_windows
+    from agents.trajectory.spec import FUTURE_OFFSETS
+
+    pos, yaw, speed = steps["position"], steps["yaw"], steps["speed"]
+    k = np.arange(1, FUTURE_OFFSETS[-1] + 1)
+    heading = np.stack([np.cos(yaw[-1]), np.sin(yaw[-1])])
+    tail = pos[-1, :2] + (speed[-1] * dt * k)[:, None] * heading[None, :]
+    pos_x = np.concatenate([pos[:, :2], tail])
+    yaw_x = np.concatenate([yaw, np.full(len(k), yaw[-1])])
+    speed_x = np.concatenate([speed, np.full(len(k), speed[-1])])
+    w = episode_windows(np.hstack([pos_x, np.zeros((len(pos_x), 1))]), yaw_x, speed_x, np.zeros(len(pos_x), bool))
+    return w.future[: len(pos)].astype(np.float32)
 
 
 def write_fixture(cfg: SyntheticConfig) -> str:

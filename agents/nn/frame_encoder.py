@@ -43,13 +43,24 @@ class FrameEncoderConfig:
 
 
 class FrameEncoder(nn.Module):
-    """Normalised image [N,3,H,W] -> feature [N, feature_dim]."""
+    """Normalised image [N,3,H,W] -> feature [N, feature_dim].
+
+    ``fast_cpu`` (a run-time switch, not part of the weights) runs the trunk under bfloat16 autocast
+    in channels-last layout, which this kind of CPU (AVX-512, AMX) runs 1.2-1.7x faster than float32
+    (``experiments/bench_training.py``); the pooled features come back as float32.
+    """
 
     def __init__(self, cfg: FrameEncoderConfig):
         super().__init__()
         self.trunk = MobileNetV2(cfg.width_mult)
         self.dropout = nn.Dropout(cfg.feature_dropout)
         self.fc = nn.Linear(self.trunk.last_channel, cfg.feature_dim)
+        self.fast_cpu = False
+
+    def set_fast_cpu(self, enabled: bool) -> None:
+        """bfloat16 autocast and channels-last for the trunk (see the class docstring)."""
+        self.fast_cpu = bool(enabled)
+        self.trunk.to(memory_format=torch.channels_last if enabled else torch.contiguous_format)
 
     @property
     def pooled_dim(self) -> int:
@@ -57,7 +68,11 @@ class FrameEncoder(nn.Module):
 
     def pooled(self, images: torch.Tensor, frame_weight: torch.Tensor | None = None) -> torch.Tensor:
         """Trunk + global average pool: [N, pooled_dim]. ``frame_weight`` counts repeated frames."""
-        return self.trunk.pool(images, frame_weight)
+        if not self.fast_cpu:
+            return self.trunk.pool(images, frame_weight)
+        with torch.autocast("cpu", dtype=torch.bfloat16):
+            out = self.trunk.pool(images.contiguous(memory_format=torch.channels_last), frame_weight)
+        return out.float()
 
     def project(self, pooled: torch.Tensor) -> torch.Tensor:
         """Dropout + FC on pooled features of any leading shape: [..., pooled_dim] -> [..., feature_dim]."""

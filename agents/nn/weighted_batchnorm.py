@@ -69,6 +69,8 @@ class WeightedBatchNorm2d(nn.BatchNorm2d):
             raise ValueError(f"weight must have shape ({x.shape[0]},), got {tuple(weight.shape)}")
         if not self.affine:
             raise NotImplementedError("WeightedBatchNorm2d with weights needs affine=True")
+        if x.dtype != self.weight.dtype:  # under bfloat16 autocast: the statistics in float32
+            x = x.to(self.weight.dtype)
         y, mean, var = _WeightedBatchNormFn.apply(x.contiguous(), weight, self.weight, self.bias, self.eps)
         if self.track_running_stats:
             self._update_running(mean.detach(), var.detach(), float(weight.sum()) * x.shape[2] * x.shape[3])

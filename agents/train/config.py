@@ -18,8 +18,9 @@ class TrainConfig:
 
     model: str = field(metadata={"choices": registry.names})
     """Model to train (from the registry)."""
-    data: str
-    """Dataset directory written by `python -m vtg_gym.collect` (or `python -m agents.data.synthetic`)."""
+    data: tuple[str, ...]
+    """Dataset directories written by `python -m vtg_gym.collect` (or `python -m agents.data.synthetic`);
+    several (the expert's data, DAgger rounds) train as one, each split 7:1:2 on its own."""
     out: str
     """Run directory: best.pt, last.pt, log.csv, steps.csv, run.json."""
     epochs: int = 30
@@ -56,6 +57,19 @@ class TrainConfig:
     statistics stored in the model (off: raw outputs, as the authors' release). The loss is in m, m/s."""
     pretrained_backbone: str = ""
     """File with torchvision MobileNet-V2 weights to start every frame encoder from ('' = from scratch)."""
+    labels: Literal["plan", "future"] = "plan"
+    """Trajectory labels: the expert's plan recorded at every step (`expert_plan`; every step is a
+    sample, perturbed and DAgger steps included), or the future actually driven (the paper's; steps
+    whose future overlaps a perturbation are left out). Episodes without plans fall back to the future."""
+    init_encoder: str = ""
+    """Checkpoint of a model with a frame encoder (a `frame_planner`) to start every frame encoder
+    from, with its image normalisation ('' = from scratch or --pretrained-backbone)."""
+    freeze_trunk: bool = False
+    """Trajectory models: keep the MobileNet-V2 trunks fixed (with --init-encoder): each frame's pooled
+    features are computed once and cached, and only the projections and generators train."""
+    fast_cpu: bool = True
+    """Run the CNN trunk under bfloat16 autocast in channels-last layout (faster on CPUs with AVX-512
+    and AMX; see experiments/bench_training.py)."""
     recovery_margin_s: float = 2.0
     """cilrs only: steps within this many seconds after a perturbation are recovery, left out [s]."""
     threads: int = 0
@@ -68,6 +82,13 @@ class TrainConfig:
     """Show a progress bar."""
 
     def __post_init__(self) -> None:
+        if isinstance(self.data, str):
+            self.data = (self.data,)
+        self.data = tuple(self.data)
+        if not self.data:
+            raise ValueError("--data needs at least one dataset directory")
+        if self.freeze_trunk and not self.init_encoder:
+            raise ValueError("--freeze-trunk needs --init-encoder (a frozen random trunk learns nothing)")
         valid = registry.names()
         if self.model not in valid:
             raise ValueError(f"unknown model {self.model!r}; valid models: {', '.join(valid)}")

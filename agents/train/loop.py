@@ -23,6 +23,7 @@ from tqdm import tqdm
 from agents import registry
 from agents.data.offline import OfflineData
 from agents.dataclass_cli import as_dict, from_dict
+from agents.nn.frame_encoder import FrameEncoder
 from agents.train.checkpoint import CheckpointError, model_from_checkpoint, read_checkpoint, save_checkpoint
 from agents.train.config import TrainConfig
 from agents.train.csv_log import CsvLog
@@ -109,6 +110,8 @@ def run_training(cfg: TrainConfig, model_cfg: Any | None = None, log: Callable[[
         if cfg.pretrained_backbone:
             for trunk in (m for m in model.modules() if hasattr(m, "load_pretrained")):
                 trunk.load_pretrained(cfg.pretrained_backbone)
+        if cfg.init_encoder:
+            init_encoders(model, cfg.init_encoder, log)
         if cfg.zero_init_heads:
             if not hasattr(model, "zero_init_outputs"):
                 raise ValueError(f"--zero-init-heads applies to trajectory models, not {cfg.model!r}")
@@ -122,7 +125,11 @@ def run_training(cfg: TrainConfig, model_cfg: Any | None = None, log: Callable[[
     log(task.describe(data))
     if doc is None:
         task.fit_normalizers(model, data)
-    optimizer = torch.optim.Adam(model.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay)
+    for enc in (m for m in model.modules() if isinstance(m, FrameEncoder)):
+        enc.set_fast_cpu(cfg.fast_cpu)
+    if hasattr(task, "prepare"):
+        task.prepare(model, data, log)
+    optimizer = torch.optim.Adam(model.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay, fused=True)
     if state["optimizer"] is not None:
         optimizer.load_state_dict(state["optimizer"])
     _write_run_info(out, cfg, spec.name, model_cfg, model)
@@ -159,7 +166,7 @@ def run_training(cfg: TrainConfig, model_cfg: Any | None = None, log: Callable[[
                 state["epoch_loss_sum"], state["epoch_samples"] = 0.0, 0
             else:
                 torch.set_rng_state(state["torch_rng"])
-            model.train()
+            task.train_mode(model) if hasattr(task, "train_mode") else model.train()
             epoch_start = time.perf_counter()
             done_samples = 0
             window_loss, window_n, window_t = 0.0, 0, time.perf_counter()
@@ -245,6 +252,29 @@ def run_training(cfg: TrainConfig, model_cfg: Any | None = None, log: Callable[[
     log(f"done ({result.stop_reason}): best val loss {result.best_val:.4f} at epoch {result.best_epoch + 1}; "
         f"checkpoints in {out}")
     return result
+
+
+def init_encoders(model: torch.nn.Module, path: str, log: Callable[[str], None] = print) -> None:
+    """Start every ``FrameEncoder`` of ``model`` (and its image normalisation) from the frame encoder of
+    the model in checkpoint ``path`` (a frame planner, or any model with one encoder)."""
+    doc = read_checkpoint(path)
+    source, _ = model_from_checkpoint(doc, Path(path))
+    encoders = [m for m in source.modules() if isinstance(m, FrameEncoder)]
+    if len(encoders) != 1:
+        raise ValueError(f"--init-encoder {path}: a {doc['model']['name']!r} model has {len(encoders)} frame "
+                         "encoders; expected one (train a frame_planner)")
+    state = encoders[0].state_dict()
+    targets = [m for m in model.modules() if isinstance(m, FrameEncoder)]
+    if not targets:
+        raise ValueError("--init-encoder: this model has no frame encoder")
+    for enc in targets:
+        try:
+            enc.load_state_dict(state)
+        except RuntimeError as e:
+            raise ValueError(f"--init-encoder {path}: its frame encoder does not fit this model's (the "
+                             f"MobileNet width and feature size must match): {e}") from e
+    model.image_norm.set(source.image_norm.mean, source.image_norm.std)
+    log(f"frame encoders started from {path} ({doc['model']['name']}, {len(targets)} encoders)")
 
 
 def _result(out: Path, state: dict[str, Any]) -> TrainResult:

@@ -17,8 +17,10 @@ import torch
 from torch import nn
 
 from agents.cilrs.loss import cilrs_loss
+from agents.frame_planner.model import frame_planner_loss
 from agents.data.batching import (
     build_control_batch,
+    build_frame_batch,
     build_trajectory_batch,
     control_samples,
     make_clips,
@@ -35,9 +37,25 @@ from agents.trajectory.losses import trajectory_loss
 Mask = Callable[[EpisodeData], np.ndarray]
 
 
+def uses_plan(cfg: TrainConfig, ep: EpisodeData) -> bool:
+    """Whether ``ep``'s trajectory labels are the expert's plans (else the future driven)."""
+    return cfg.labels == "plan" and ep.plan is not None
+
+
+def trajectory_targets(cfg: TrainConfig, ep: EpisodeData) -> np.ndarray:
+    """[T,22,3] trajectory labels of ``ep``: its plans, or the futures of its windows."""
+    return ep.plan if uses_plan(cfg, ep) else ep.windows.future
+
+
 def _trajectory_samples(cfg: TrainConfig) -> Mask:
-    """Windows fully inside the episode whose future t .. t+44 has no active perturbation."""
-    return lambda ep: ep.windows.valid
+    """With plan labels every step; with future labels the windows fully inside the episode whose
+    future t .. t+44 has no active perturbation."""
+    return lambda ep: np.ones(len(ep), bool) if uses_plan(cfg, ep) else ep.windows.valid
+
+
+def _plan_samples(cfg: TrainConfig) -> Mask:
+    """Every step of episodes that recorded the expert's plan (the frame planner's labels)."""
+    return lambda ep: np.full(len(ep), ep.plan is not None)
 
 
 def _noise_free_samples(cfg: TrainConfig) -> Mask:
@@ -52,6 +70,7 @@ def _all_samples(cfg: TrainConfig) -> Mask:
 
 SAMPLE_SELECTIONS: dict[str, Callable[[TrainConfig], Mask]] = {
     "trajectory": _trajectory_samples,
+    "plan": _plan_samples,
     "noise_free": _noise_free_samples,
     "all": _all_samples,
 }
@@ -62,6 +81,8 @@ def _epoch_rng(seed: int, epoch: int) -> np.random.Generator:
 
 
 def _set_image_stats(model: nn.Module, data: OfflineData, cfg: TrainConfig) -> None:
+    if cfg.init_encoder:
+        return  # the pretrained encoder came with its own normalisation (agents.train.init)
     if cfg.image_stats == "imagenet":
         model.image_norm.set(IMAGENET_MEAN, IMAGENET_STD)
     else:
@@ -77,18 +98,53 @@ class TrajectoryTask:
 
     def describe(self, data: OfflineData) -> str:
         counts = sample_counts(data, self.mask)
-        masked = {s: int(sum((ep.windows.in_range & ep.windows.noise_overlap).sum() for ep in data.split(s)))
-                  for s in SPLITS}
-        return format_counts(counts, "trajectory samples (future window clean of noise):",
-                             [("masked: noise in future", masked)])
+        future_eps = [ep for ep in data.episodes if not uses_plan(self.cfg, ep)]
+        masked = {s: int(sum((ep.windows.in_range & ep.windows.noise_overlap).sum() for ep in data.split(s)
+                             if not uses_plan(self.cfg, ep))) for s in SPLITS}
+        title = ("trajectory samples (labels: the expert's plan at every step):" if not future_eps else
+                 "trajectory samples (labels: the future driven, window clean of noise):"
+                 if len(future_eps) == len(data.episodes) else
+                 f"trajectory samples (labels: plans; the future driven in {len(future_eps)} episodes without plans):")
+        return format_counts(counts, title, [("masked: noise in future", masked)] if future_eps else [])
 
     def fit_normalizers(self, model: nn.Module, data: OfflineData) -> None:
         _set_image_stats(model, data, self.cfg)
         rows = [ep.windows.motions[self.mask(ep)] for ep in data.split("train")]
         model.motion_norm.set(*moment_stats(np.concatenate(rows)))
         if self.cfg.output_stats:
-            future = np.concatenate([ep.windows.future[self.mask(ep)] for ep in data.split("train")])
+            future = np.concatenate([trajectory_targets(self.cfg, ep)[self.mask(ep)] for ep in data.split("train")])
             model.output_scale.set(*moment_stats(future.reshape(len(future), -1)))
+
+    def prepare(self, model: nn.Module, data: OfflineData, log: Callable[[str], None] = print) -> None:
+        """With a frozen trunk: cache every loaded frame's pooled trunk features (``ep.pooled``)."""
+        if not self.cfg.freeze_trunk:
+            return
+        trunks = [b.encoder.trunk for b in model.branches]
+        for t in trunks:
+            t.requires_grad_(False)
+        ref = trunks[0].state_dict()
+        if any(any(not torch.equal(v, t.state_dict()[k]) for k, v in ref.items()) for t in trunks[1:]):
+            raise ValueError("--freeze-trunk needs the same trunk in every branch (start them with --init-encoder)")
+        enc = model.branches[0].encoder
+        was = enc.training
+        enc.eval()
+        frames = 0
+        with torch.no_grad():
+            for ep in data.episodes:
+                if ep.frames is not None:
+                    ep.pooled = torch.cat([enc.pooled(model.image_norm(ep.frames[i:i + 256]))
+                                           for i in range(0, len(ep.frames), 256)]).to(torch.float16)
+                    ep.frames = None  # the trunk is fixed: the pixels are not needed any more
+                    frames += len(ep.pooled)
+        enc.train(was)
+        log(f"frozen trunk: cached pooled features of {frames} frames")
+
+    def train_mode(self, model: nn.Module) -> None:
+        """model.train(), with a frozen trunk's batch norms kept in eval mode."""
+        model.train()
+        if self.cfg.freeze_trunk:
+            for b in model.branches:
+                b.encoder.trunk.eval()
 
     def plan(self, data: OfflineData, split: str, epoch: int | None) -> list[Any]:
         """Training (``epoch`` given): shuffled clips of ``clip_len``; evaluation: fixed long clips."""
@@ -101,9 +157,11 @@ class TrajectoryTask:
         return pack_batches(clips, self.cfg.batch_size, rng, min_size=2)
 
     def batch(self, data: OfflineData, item: Any):
-        return build_trajectory_batch(data.episodes, item)
+        return build_trajectory_batch(data.episodes, item, lambda ep: trajectory_targets(self.cfg, ep))
 
     def forward(self, model: nn.Module, batch):
+        if batch.pooled:
+            return model.forward_pooled(batch.frames, batch.frame_index, batch.motions, batch.command)
         if self.cfg.shared_frames:
             return model.forward_shared(batch.frames, batch.frame_index, batch.motions, batch.command)
         return model(batch.window_images(), batch.motions, batch.command)
@@ -111,6 +169,47 @@ class TrajectoryTask:
     def loss(self, model: nn.Module, batch) -> torch.Tensor:
         out = self.forward(model, batch)
         return trajectory_loss(out.trajectory, out.log_var, batch.target)
+
+
+class FrameTask:
+    """Single-frame plan models (the frame planner): random samples, mixed commands, plan labels."""
+
+    def __init__(self, cfg: TrainConfig, samples: str):
+        self.cfg = cfg
+        self.mask = SAMPLE_SELECTIONS[samples](cfg)
+
+    def describe(self, data: OfflineData) -> str:
+        return format_counts(sample_counts(data, self.mask), "frame samples (labels: the expert's plan):")
+
+    def fit_normalizers(self, model: nn.Module, data: OfflineData) -> None:
+        _set_image_stats(model, data, self.cfg)
+        train = data.split("train")
+        if not any(ep.plan is not None for ep in train):
+            raise ValueError("the frame planner trains on the expert's plans, and no training episode has them "
+                             "(`expert_plan`: record the data with this version of python -m vtg_gym.collect)")
+        model.speed_norm.set(*moment_stats(np.concatenate([ep.speed[self.mask(ep)] for ep in train])[:, None]))
+        plans = np.concatenate([ep.plan[self.mask(ep)] for ep in train if ep.plan is not None])
+        model.output_scale.set(*moment_stats(plans.reshape(len(plans), -1)))
+        lane = np.concatenate([np.stack([ep.lane_offset, ep.heading_error], 1)[self.mask(ep)] for ep in train])
+        model.lane_scale.set(*moment_stats(lane))
+
+    def plan(self, data: OfflineData, split: str, epoch: int | None) -> list[Any]:
+        pairs = control_samples(data.split(split), self.mask)
+        if epoch is None:
+            return [pairs[i:i + 128] for i in range(0, len(pairs), 128)]
+        rng = _epoch_rng(self.cfg.seed, epoch)
+        pairs = pairs[rng.permutation(len(pairs))]
+        bs = self.cfg.batch_size
+        return [pairs[i:i + bs] for i in range(0, len(pairs), bs) if len(pairs[i:i + bs]) >= 2]
+
+    def batch(self, data: OfflineData, item: Any):
+        return build_frame_batch(data.episodes, item)
+
+    def forward(self, model: nn.Module, batch):
+        return model(batch.images, batch.speed, batch.command)
+
+    def loss(self, model: nn.Module, batch) -> torch.Tensor:
+        return frame_planner_loss(self.forward(model, batch), model, batch.plan, batch.lane)
 
 
 class ControlTask:
@@ -149,4 +248,4 @@ class ControlTask:
         return cilrs_loss(out, batch.action, target_speed, model.config)
 
 
-TASKS: dict[str, type] = {"trajectory": TrajectoryTask, "control": ControlTask}
+TASKS: dict[str, type] = {"trajectory": TrajectoryTask, "control": ControlTask, "frame": FrameTask}

@@ -65,13 +65,19 @@ class BranchedTrajectoryModel(nn.Module):
         b, k = images.shape[:2]
         frames = images.reshape(b * k, *images.shape[2:])
         frame_index = torch.arange(b * k, device=images.device).view(b, k)
-        return self._run(frames, frame_index, motions, command, shared=False)
+        return self._run(frames, frame_index, motions, command, "windows")
 
     def forward_shared(self, frames: torch.Tensor, frame_index: torch.Tensor, motions: torch.Tensor,
                        command: torch.Tensor) -> TrajectoryOutput:
         """frames [F,3,H,W] distinct frames; frame_index [B,12] long: window b's k-th frame is
         ``frames[frame_index[b, k]]``."""
-        return self._run(frames, frame_index, motions, command, shared=True)
+        return self._run(frames, frame_index, motions, command, "shared")
+
+    def forward_pooled(self, pooled: torch.Tensor, frame_index: torch.Tensor, motions: torch.Tensor,
+                       command: torch.Tensor) -> TrajectoryOutput:
+        """pooled [F,P]: trunk features of distinct frames (a frozen trunk's cache, ``encoder.pooled``);
+        frame_index [B,12] as in ``forward_shared``. Runs the per-branch projections and generators."""
+        return self._run(pooled, frame_index, motions, command, "pooled")
 
     # -- the pieces, for driving with a rolling feature buffer -------------------------------------
     def encode(self, branch: int, frames: torch.Tensor) -> torch.Tensor:
@@ -94,7 +100,9 @@ class BranchedTrajectoryModel(nn.Module):
         return TrajectoryOutput(out.trajectory * std + mean, log_var, out.attention)
 
     # -- routing ----------------------------------------------------------------------------------
-    def _run(self, frames, frame_index, motions, command, shared: bool) -> TrajectoryOutput:
+    def _run(self, frames, frame_index, motions, command, mode: str) -> TrajectoryOutput:
+        """``mode``: "windows" (each window's frames), "shared" (distinct frames, counted per use) or
+        "pooled" (``frames`` are already pooled trunk features)."""
         command = torch.as_tensor(command, device=motions.device).long().view(-1)
         if frame_index.shape[0] != command.shape[0] or motions.shape[0] != command.shape[0]:
             raise ValueError(f"batch sizes differ: frame windows {frame_index.shape[0]}, motions "
@@ -104,24 +112,26 @@ class BranchedTrajectoryModel(nn.Module):
         if bad:
             raise ValueError(f"command ids must be in 0..{len(COMMANDS) - 1} {COMMANDS}, got {bad}")
         if len(present) == 1:
-            return self._run_branch(present[0], frames, frame_index, motions, shared)
+            return self._run_branch(present[0], frames, frame_index, motions, mode)
         pieces, order = [], []
         for c in present:
             sel = torch.nonzero(command == c).squeeze(1)
-            pieces.append(self._run_branch(c, frames, frame_index[sel], motions[sel], shared))
+            pieces.append(self._run_branch(c, frames, frame_index[sel], motions[sel], mode))
             order.append(sel)
         inverse = torch.argsort(torch.cat(order))
         return TrajectoryOutput(*(None if parts[0] is None else torch.cat(parts)[inverse]
                                   for parts in zip(*pieces)))
 
-    def _run_branch(self, c: int, frames, frame_index, motions, shared: bool) -> TrajectoryOutput:
+    def _run_branch(self, c: int, frames, frame_index, motions, mode: str) -> TrajectoryOutput:
         enc = self.branches[c].encoder
         b, k = frame_index.shape
         if self.training and b < 2:
             raise ValueError(
                 f"branch {c} ({COMMANDS[c]}) got {b} sample in training mode; its batch-norm layers need at "
                 "least 2 per branch. Train on per-command batches (agents.train does) or call model.eval()")
-        if shared:
+        if mode == "pooled":
+            pooled = frames[frame_index].float()                               # [b, k, P]
+        elif mode == "shared":
             distinct, inverse = torch.unique(frame_index, return_inverse=True)
             multiplicity = torch.bincount(inverse.reshape(-1), minlength=distinct.numel())
             pooled = enc.pooled(self.image_norm(frames[distinct]), multiplicity.to(torch.float32))

@@ -1,0 +1,105 @@
+"""The frame planner (single-frame plan model) and what it is for: starting VTGNet's frame encoders
+(--init-encoder), optionally frozen with cached trunk features (--freeze-trunk); and several datasets
+training as one."""
+
+import numpy as np
+import pytest
+import torch
+
+from agents.data.offline import OfflineData
+from agents.data.synthetic import SyntheticConfig, write_fixture
+from agents.frame_planner import FramePlanner
+from agents.nn.frame_encoder import FrameEncoder
+from agents.train.checkpoint import load_model
+from agents.train.config import TrainConfig
+from agents.train.loop import run_training
+from agents_helpers import H, W, fixture_dataset, scratch_dir, single_thread, tiny_config  # noqa: F401
+
+pytestmark = pytest.mark.usefixtures("single_thread")
+
+
+def test_outputs_and_command_heads():
+    torch.manual_seed(0)
+    model = FramePlanner(tiny_config("frame_planner")).eval()
+    images = torch.randint(0, 256, (4, 3, H, W), dtype=torch.uint8)
+    a = model(images, torch.full((4,), 5.0), torch.tensor([0, 1, 2, 2]))
+    assert a.trajectory.shape == (4, 22, 3) and a.lane.shape == (4, 2)
+    b = model(images, torch.full((4,), 5.0), torch.tensor([2, 2, 2, 2]))
+    assert not torch.allclose(a.trajectory[0], b.trajectory[0]) and torch.equal(a.trajectory[2:], b.trajectory[2:])
+    with pytest.raises(ValueError, match="command ids"):
+        model(images, torch.full((4,), 5.0), torch.tensor([0, 1, 2, 3]))
+
+
+def _train(model, out, data, **kw):
+    base = dict(model=model, data=data, out=str(out), epochs=3, batch_size=16, lr=3e-3, seed=0,
+                progress=False, fast_cpu=False)
+    return run_training(TrainConfig(**{**base, **kw}), tiny_config(model), log=lambda *_: None)
+
+
+def test_frame_planner_learns_and_its_encoder_starts_a_frozen_vtgnet():
+    data = fixture_dataset()
+    fp_dir = scratch_dir("fp")
+    fp = _train("frame_planner", fp_dir, data, epochs=4)
+    first, last = fp.history[0]["train_loss"], fp.history[-1]["train_loss"]
+    assert last < 0.7 * first, fp.history
+
+    vt_dir = scratch_dir("vt_frozen")
+    res = _train("vtgnet", vt_dir, data, epochs=2, batch_size=12, clip_len=6, init_encoder=str(fp_dir / "best.pt"),
+                 freeze_trunk=True, zero_init_heads=True)
+    assert res.steps > 0
+    planner, _ = load_model(fp_dir / "best.pt")
+    vtg, _ = load_model(vt_dir / "last.pt")
+    src = planner.encoder.trunk.state_dict()
+    for branch in vtg.branches:  # every trunk started from the planner's and stayed there
+        for k, v in branch.encoder.trunk.state_dict().items():
+            assert torch.equal(v, src[k]), k
+        assert not torch.equal(branch.encoder.fc.weight, planner.encoder.fc.weight)  # the projections trained
+    assert torch.equal(vtg.image_norm.mean, planner.image_norm.mean)
+
+    # the cached-feature path computes what the full model computes on the same windows
+    vtg.eval()
+    d = OfflineData(data, (H, W), seed=0)
+    ep = d.split("train")[0]
+    steps = np.arange(30, 42, 2)
+    from agents.data.windows import past_steps
+    idx = torch.from_numpy(past_steps(steps))
+    images = ep.frames[idx]
+    motions = torch.from_numpy(ep.windows.motions[steps])
+    cmd = torch.from_numpy(ep.command[steps])
+    with torch.no_grad():
+        pooled = vtg.branches[0].encoder.pooled(vtg.image_norm(ep.frames))
+        a = vtg.forward_pooled(pooled, idx, motions, cmd).trajectory
+        b = vtg(images, motions, cmd).trajectory
+    assert torch.allclose(a, b, atol=1e-4)
+
+
+def test_errors_name_the_problem():
+    data = fixture_dataset()
+    with pytest.raises(ValueError, match="--freeze-trunk needs --init-encoder"):
+        TrainConfig(model="vtgnet", data=data, out="x", freeze_trunk=True)
+    cilrs_dir = scratch_dir("cilrs_src")
+    _train("cilrs", cilrs_dir, data, epochs=1)
+    with pytest.raises(ValueError, match="does not fit"):  # another MobileNet width
+        run_training(TrainConfig(model="vtgnet", data=data, out=str(scratch_dir("bad")), epochs=1, progress=False,
+                                 init_encoder=str(cilrs_dir / "best.pt")),
+                     tiny_config("vtgnet", width_mult=0.5), log=lambda *_: None)
+    no_plan = write_fixture(SyntheticConfig(out=str(scratch_dir("noplan") / "d"), episodes=3, steps=80, height=H,
+                                            width=W))
+    from vtg_gym.dataset import load, write_episode
+    ds = load(no_plan)
+    for i in range(len(ds)):  # strip the plans, as data from an older collector
+        ep = ds[i]
+        write_episode(no_plan, i, {k: ep[k] for k in ep.keys() if k != "expert_plan"}, ep.attrs)
+    with pytest.raises(ValueError, match="expert_plan"):
+        _train("frame_planner", scratch_dir("fp_noplan"), no_plan, epochs=1)
+
+
+def test_several_datasets_train_as_one_and_keep_their_splits():
+    a = fixture_dataset(episodes=5, seed=0)
+    b = fixture_dataset(episodes=5, seed=3)
+    one = OfflineData(a, None, seed=1)
+    both = OfflineData([a, b], None, seed=1)
+    assert len(both.episodes) == 10
+    for split in ("train", "val", "test"):  # the first dataset's episodes keep their split
+        assert [i for i in both.splits[split] if i < 5] == one.splits[split]
+    assert both.episodes[7].attrs == OfflineData(b, None, seed=1).episodes[2].attrs
