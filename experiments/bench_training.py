@@ -1,12 +1,17 @@
-"""Training speed: shared-frame batches vs per-window batches, same batches, same process.
+"""Training speed of one trajectory model in four ways, on the same batches, in one process.
 
     python -m experiments.bench_training [--fast] [--data DIR]
 
-Both modes train the same model (default size unless flags say otherwise) on the same clip batches;
-per-window expands each batch to [B,12,3,H,W] and runs the CNN on every window's 12 frames, shared-frame
-runs it once per distinct frame. Rounds alternate the two modes so drift in machine speed hits both.
-Samples/s include building the batch;
-the ratio uses each mode's median step time (robust to other processes on a shared machine). The last line is ``shared-frame speedup: <ratio>x``.
+* ``per-window``: each batch expanded to [B,12,3,H,W], the CNN runs on every window's 12 frames (fp32);
+* ``shared-frame``: the CNN runs once per distinct frame of the batch (fp32): the plain training path;
+* ``shared+fast-cpu``: the same with the trunk under bfloat16 autocast in channels-last (``--fast-cpu``);
+* ``frozen-trunk``: the trunk fixed (``--init-encoder ... --freeze-trunk``): each frame's pooled
+  features are computed once per run and cached, only the projections and generators train.
+
+Rounds alternate the modes so drift in machine speed hits all. Samples/s include building the batch;
+ratios use each mode's median step time (robust to other processes on a shared machine) against the
+plain fp32 path. The frozen trunk's one-off feature caching is timed separately. The last lines are
+``shared-frame speedup: <r>x`` (vs per-window) and ``<mode> vs shared-frame fp32: <r>x``.
 """
 
 from __future__ import annotations
@@ -74,19 +79,33 @@ def run(cfg: BenchConfig) -> float:
     torch.manual_seed(cfg.seed)
     model_cfg = spec.config_cls(input_height=cfg.input_height, input_width=cfg.input_width, width_mult=cfg.width_mult)
     model = spec.make(model_cfg)
+    for branch in model.branches[1:]:  # one trunk in every branch, as --init-encoder leaves them
+        branch.encoder.trunk.load_state_dict(model.branches[0].encoder.trunk.state_dict())
     data = OfflineData(data_path, (cfg.input_height, cfg.input_width), ratios=(1, 0, 0), seed=cfg.seed,
                        frame_splits=("train",))
-    modes = {}
-    for shared in (True, False):
-        tc = TrainConfig(model=cfg.model, data=data_path, out="unused", batch_size=cfg.batch_size,
-                         clip_len=cfg.clip_len, sample_stride=cfg.sample_stride, shared_frames=shared, seed=cfg.seed)
-        modes["shared-frame" if shared else "per-window"] = TrajectoryTask(tc, spec.samples)
-    tasks = list(modes.values())
-    tasks[0].fit_normalizers(model, data)
-    plan = [b for b in tasks[0].plan(data, "train", 0) if sum(len(c) for c in b) >= cfg.batch_size * 3 // 4]
+    frozen_data = OfflineData(data_path, (cfg.input_height, cfg.input_width), ratios=(1, 0, 0), seed=cfg.seed,
+                              frame_splits=("train",))
+    base = dict(model=cfg.model, data=data_path, out="unused", batch_size=cfg.batch_size, clip_len=cfg.clip_len,
+                sample_stride=cfg.sample_stride, seed=cfg.seed, fast_cpu=False)
+    modes = {
+        "shared-frame": TrajectoryTask(TrainConfig(**base), spec.samples),
+        "per-window": TrajectoryTask(TrainConfig(**base, shared_frames=False), spec.samples),
+        "shared+fast-cpu": TrajectoryTask(TrainConfig(**{**base, "fast_cpu": True}), spec.samples),
+        "frozen-trunk": TrajectoryTask(TrainConfig(**base, init_encoder="(the bench's shared trunk)",
+                                                   freeze_trunk=True), spec.samples),
+    }
+    modes["shared-frame"].fit_normalizers(model, data)
+    encoders = [b.encoder for b in model.branches]
+    t0 = time.perf_counter()
+    modes["frozen-trunk"].prepare(model, frozen_data, log=lambda *_: None)
+    cache_s = time.perf_counter() - t0
+    cached = sum(len(ep.pooled) for ep in frozen_data.episodes if ep.pooled is not None)
+    for enc in encoders:
+        enc.trunk.requires_grad_(True)  # prepare() froze them; the other modes train them
+    plan = [b for b in modes["shared-frame"].plan(data, "train", 0) if sum(len(c) for c in b) >= cfg.batch_size * 3 // 4]
     if not plan:
         raise SystemExit("no batches of at least 3/4 batch_size in the data")
-    opt = torch.optim.Adam(model.parameters(), lr=1e-4)
+    opt = torch.optim.Adam(model.parameters(), lr=1e-4, fused=True)
     model.train()
     rounds = cfg.rounds or (2 if cfg.fast else 6)
     steps_per_round = 2
@@ -97,12 +116,18 @@ def run(cfg: BenchConfig) -> float:
     frames = {m: 0 for m in modes}
 
     def step(task, item) -> tuple[int, int]:
-        batch = task.batch(data, item)
+        frozen = task.cfg.freeze_trunk
+        for enc in encoders:
+            enc.set_fast_cpu(task.cfg.fast_cpu)
+            enc.trunk.requires_grad_(not frozen)
+        task.train_mode(model)
+        batch = task.batch(frozen_data if frozen else data, item)
         loss = task.loss(model, batch)
         opt.zero_grad(set_to_none=True)
         loss.backward()
         opt.step()
-        return len(batch), (batch.frames.shape[0] if task.cfg.shared_frames else batch.frame_index.numel())
+        cnn = 0 if frozen else (batch.frames.shape[0] if task.cfg.shared_frames else batch.frame_index.numel())
+        return len(batch), cnn
 
     for task in modes.values():  # warm-up: allocator, kernels
         step(task, plan[0])
@@ -128,8 +153,12 @@ def run(cfg: BenchConfig) -> float:
     print(f"model {cfg.model}, input {cfg.input_height}x{cfg.input_width}, width {cfg.width_mult}, "
           f"batch {cfg.batch_size} = clips of {cfg.clip_len} at stride {cfg.sample_stride}, "
           f"{torch.get_num_threads()} threads")
+    print(f"frozen trunk: features of {cached} frames cached once in {cache_s:.1f} s "
+          f"({cached / max(cache_s, 1e-9):.0f} frames/s)")
     ratio = rates["shared-frame"] / rates["per-window"]
     print(f"shared-frame speedup: {ratio:.2f}x")
+    for name in ("shared+fast-cpu", "frozen-trunk"):
+        print(f"{name} vs shared-frame fp32: {rates[name] / rates['shared-frame']:.2f}x")
     if tmp is not None:
         tmp.cleanup()
     return ratio

@@ -60,6 +60,7 @@ _REGISTRY: dict[str, AgentFactory] = {
     # Learned agents live in ``agents/`` (the ``agents`` extra); imported only when asked for.
     "vtgnet": "agents.closed_loop:TrajectoryAgent",  # any trajectory model checkpoint, tracked by a PID
     "cilrs": "agents.closed_loop:ControlAgent",  # CILRS / CILRS++ checkpoints: end-to-end control
+    "cilrs_pp": "agents.closed_loop:cilrs_pp_agent",  # the same, defaulting to the released CILRS++
     "expert_plan": "agents.closed_loop:ExpertPlanAgent",  # the expert's plan through the tracker (its check)
 }
 

@@ -22,7 +22,8 @@ import torch
 
 from agents.closed_loop.tracker import TrajectoryTracker, YawRate, gains_for
 from agents.data.frames import to_model_frames
-from agents.driving.planner import TrajectoryPlanner
+from agents.driving.planner import planner_for
+from agents.release import released
 from agents.train.checkpoint import load_model
 
 
@@ -32,13 +33,15 @@ class TrajectoryAgent:
 
     needs_camera = True
 
-    def __init__(self, checkpoint: str, threads: int = 1):
+    def __init__(self, checkpoint: str = "", threads: int = 1):
         torch.set_num_threads(int(threads))
+        checkpoint = checkpoint or str(released("vtgnet"))
         self.model, doc = load_model(checkpoint)
         self.model_name = doc["model"]["name"]
-        if not hasattr(self.model, "decode"):
-            raise ValueError(f"{checkpoint} holds {self.model_name!r}, not a trajectory model (use --agent cilrs)")
-        self.planner = TrajectoryPlanner(self.model)
+        try:
+            self.planner = planner_for(self.model)
+        except ValueError:
+            raise ValueError(f"{checkpoint} holds {self.model_name!r}, not a trajectory model (use --agent cilrs)") from None
         self.tracker: TrajectoryTracker | None = None
         self.last_plan: np.ndarray | None = None
         self.last_uncertainty: float | None = None
@@ -67,11 +70,12 @@ class ControlAgent:
 
     needs_camera = True
 
-    def __init__(self, checkpoint: str, threads: int = 1):
+    def __init__(self, checkpoint: str = "", threads: int = 1, release: str = "cilrs"):
         torch.set_num_threads(int(threads))
+        checkpoint = checkpoint or str(released(release))
         self.model, doc = load_model(checkpoint)
         self.model_name = doc["model"]["name"]
-        if hasattr(self.model, "decode"):
+        if hasattr(self.model, "decode") or hasattr(self.model, "lane_head"):
             raise ValueError(f"{checkpoint} holds trajectory model {self.model_name!r} (use --agent vtgnet)")
         cfg = self.model.config
         self.size = (cfg.input_height, cfg.input_width)
@@ -85,3 +89,8 @@ class ControlAgent:
         speed = torch.tensor([float(np.asarray(obs["speed"]).reshape(-1)[0])])
         out = self.model(frame, speed, torch.tensor([int(obs["command"])]))
         return out.action[0].double().numpy().astype(np.float32)
+
+
+def cilrs_pp_agent(checkpoint: str = "", threads: int = 1) -> ControlAgent:
+    """``--agent cilrs_pp``: a ControlAgent whose default checkpoint is the released CILRS++."""
+    return ControlAgent(checkpoint, threads, release="cilrs_pp")

@@ -29,10 +29,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from agents.trajectory.spec import CONTROL_HZ, STRIDE
 from vtg_gym.expert.longitudinal import SpeedController
 from vtg_gym.vehicles.spec import VehicleSpec
 
-TRAJECTORY_DT_S = 2.0 / 15.0
+TRAJECTORY_DT_S = STRIDE / CONTROL_HZ  # seconds between a plan's points
 
 
 @dataclass(frozen=True)

@@ -44,3 +44,30 @@ class TrajectoryPlanner:
         feats = self.features.window(int(command)).unsqueeze(0)
         motions = torch.from_numpy(self.motion.window()).unsqueeze(0)
         return self.model.decode(int(command), feats, motions)
+
+
+class FramePlannerDriver:
+    """The same ``step`` interface for a single-frame trajectory model (the frame planner): no history."""
+
+    def __init__(self, model: torch.nn.Module):
+        self.model = model.eval()
+        cfg = model.config
+        self.size = (cfg.input_height, cfg.input_width)
+
+    def reset(self) -> None:
+        pass
+
+    @torch.no_grad()
+    def step(self, image: np.ndarray, x: float, y: float, yaw: float, speed: float, command: int) -> TrajectoryOutput:
+        frame = to_model_frames(np.asarray(image)[None], *self.size)
+        out = self.model(frame, torch.tensor([float(speed)]), torch.tensor([int(command)]))
+        return TrajectoryOutput(out.trajectory, None, None)
+
+
+def planner_for(model: torch.nn.Module) -> TrajectoryPlanner | FramePlannerDriver:
+    """The driving-time planner of a trajectory model: windowed (VTGNet, baselines) or single-frame."""
+    if hasattr(model, "decode"):
+        return TrajectoryPlanner(model)
+    if hasattr(model, "lane_head"):
+        return FramePlannerDriver(model)
+    raise ValueError(f"{type(model).__name__} is not a trajectory model")

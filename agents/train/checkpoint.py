@@ -60,6 +60,10 @@ def save_checkpoint(path: str | os.PathLike, model_name: str, model_config: Any,
         "digest": state_digest(model_name, cfg, state),
         "train": train_state or {},
     }
+    return atomic_save(doc, path)
+
+
+def atomic_save(doc: dict[str, Any], path: Path) -> Path:
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
     with open(tmp, "wb") as f:

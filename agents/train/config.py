@@ -61,6 +61,10 @@ class TrainConfig:
     """Trajectory labels: the expert's plan recorded at every step (`expert_plan`; every step is a
     sample, perturbed and DAgger steps included), or the future actually driven (the paper's; steps
     whose future overlaps a perturbation are left out). Episodes without plans fall back to the future."""
+    history_dropout: float = 0.0
+    """Trajectory models: the share of training samples whose past motion is replaced by straight
+    driving at the current speed (the copycat problem, Wen et al. 2020: a model fed its own past
+    motion learns to repeat it, and never learns from the image to correct a drift)."""
     init_encoder: str = ""
     """Checkpoint of a model with a frame encoder (a `frame_planner`) to start every frame encoder
     from, with its image normalisation ('' = from scratch or --pretrained-backbone)."""
@@ -87,6 +91,8 @@ class TrainConfig:
         self.data = tuple(self.data)
         if not self.data:
             raise ValueError("--data needs at least one dataset directory")
+        if not 0.0 <= self.history_dropout <= 1.0:
+            raise ValueError(f"--history-dropout must be in [0, 1], got {self.history_dropout}")
         if self.freeze_trunk and not self.init_encoder:
             raise ValueError("--freeze-trunk needs --init-encoder (a frozen random trunk learns nothing)")
         valid = registry.names()

@@ -33,6 +33,7 @@ from agents.data.windows import recent_noise
 from agents.nn.normalizer import IMAGENET_MEAN, IMAGENET_STD
 from agents.train.config import TrainConfig
 from agents.trajectory.losses import trajectory_loss
+from agents.trajectory.spec import CONTROL_HZ, PAST_OFFSETS
 
 Mask = Callable[[EpisodeData], np.ndarray]
 
@@ -87,6 +88,20 @@ def _set_image_stats(model: nn.Module, data: OfflineData, cfg: TrainConfig) -> N
         model.image_norm.set(IMAGENET_MEAN, IMAGENET_STD)
     else:
         model.image_norm.set(*image_channel_stats(data.split("train")))
+
+
+def straight_history(motions: torch.Tensor, rows: torch.Tensor) -> torch.Tensor:
+    """``motions`` [B,12,3] with the rows ``rows`` [B] bool replaced by straight driving at the current
+    speed: x = 0, y = v * (k - 11) * stride * dt, v = v (the copy keeps the other rows)."""
+    if not bool(rows.any()):
+        return motions
+    out = motions.clone()
+    v = motions[rows, -1, 2:3]                                               # [R,1]
+    t = torch.tensor(PAST_OFFSETS, dtype=motions.dtype) / CONTROL_HZ          # [12], <= 0
+    out[rows, :, 0] = 0.0
+    out[rows, :, 1] = v * t
+    out[rows, :, 2] = v
+    return out
 
 
 class TrajectoryTask:
@@ -160,11 +175,14 @@ class TrajectoryTask:
         return build_trajectory_batch(data.episodes, item, lambda ep: trajectory_targets(self.cfg, ep))
 
     def forward(self, model: nn.Module, batch):
+        motions = batch.motions
+        if model.training and self.cfg.history_dropout > 0:
+            motions = straight_history(motions, torch.rand(len(batch)) < self.cfg.history_dropout)
         if batch.pooled:
-            return model.forward_pooled(batch.frames, batch.frame_index, batch.motions, batch.command)
+            return model.forward_pooled(batch.frames, batch.frame_index, motions, batch.command)
         if self.cfg.shared_frames:
-            return model.forward_shared(batch.frames, batch.frame_index, batch.motions, batch.command)
-        return model(batch.window_images(), batch.motions, batch.command)
+            return model.forward_shared(batch.frames, batch.frame_index, motions, batch.command)
+        return model(batch.window_images(), motions, batch.command)
 
     def loss(self, model: nn.Module, batch) -> torch.Tensor:
         out = self.forward(model, batch)

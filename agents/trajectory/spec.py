@@ -6,6 +6,7 @@ Motions and future points are (x lateral, positive to the right [m]; y longitudi
 [m]; v forward speed [m/s]) in the vehicle's body frame at t.
 """
 
+CONTROL_HZ = 15.0  # the env's control rate: one step is 1/15 s
 PAST_FRAMES = 12
 FUTURE_POINTS = 22
 STRIDE = 2

@@ -92,8 +92,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="agent whose un-noised actions and plans are the labels; when --agent is another agent, "
                         "that agent drives and the labeller labels the states it reaches (DAgger)")
     p.add_argument("--takeover-offset", type=float, default=0.0, metavar="M",
-                   help="DAgger: the labeller drives while the agent is more than M metres off its lane centre, "
-                        "until back on the lane (0: never; the episode ends where the agent fails)")
+                   help="DAgger: the labeller drives while the agent is more than M metres off its lane centre, or "
+                        "while the labeller brakes hard and the agent does not, until back on the lane and no "
+                        "longer braking (0: never; the episode ends where the agent fails)")
     p.add_argument("--takeover-hold", type=float, default=1.0, metavar="S",
                    help="DAgger: seconds back on the lane (within M/4 and 0.1 rad) before the agent drives again")
     p.add_argument("--quiet", action="store_true", help="no progress bar")

@@ -42,20 +42,27 @@ class WorkerState:
 
 @dataclass(frozen=True)
 class Takeover:
-    """When the labeller takes the wheel from the agent: beyond ``offset_m`` from the lane centre (0:
-    never), until back within ``offset_m / 4`` and 0.1 rad of the lane heading for ``hold_s``."""
+    """When the labeller takes the wheel from the agent (0 ``offset_m``: never): when the agent is more
+    than ``offset_m`` from the lane centre, or the labeller brakes hard (``brake_on``) and the agent
+    does not (``brake_gap`` less); it hands back once the ego has been within ``offset_m / 4`` and
+    0.1 rad of its lane, with the labeller not braking, for ``hold_s``."""
 
     offset_m: float = 0.0
     hold_s: float = 1.0
+    brake_on: float = 0.3
+    brake_gap: float = 0.2
 
-    def update(self, taken: bool, calm_s: float, info: dict[str, Any], dt: float) -> tuple[bool, float]:
-        """(labeller drives, seconds back on the lane) after this step's ``info``."""
+    def update(self, taken: bool, calm_s: float, info: dict[str, Any], label: np.ndarray, mine: np.ndarray,
+               dt: float) -> tuple[bool, float]:
+        """(labeller drives, seconds calm) after a step with ``info``; ``label`` and ``mine`` are the
+        labeller's and the agent's actions for the next step."""
         if self.offset_m <= 0:
             return False, 0.0
         off, head = abs(float(info["lane_offset_m"])), abs(float(info["heading_error_rad"]))
         if not taken:
-            return off > self.offset_m, 0.0
-        calm_s = calm_s + dt if (off < self.offset_m / 4 and head < 0.1) else 0.0
+            late_brake = label[2] >= self.brake_on and mine[2] < label[2] - self.brake_gap
+            return bool(off > self.offset_m or late_brake), 0.0
+        calm_s = calm_s + dt if (off < self.offset_m / 4 and head < 0.1 and label[2] < 0.05) else 0.0
         return calm_s < self.hold_s, calm_s
 
 
@@ -84,6 +91,8 @@ def drive(env, agent: Agent, seed: int, record_images: bool = True, weather: str
             act, who = label, 0
         else:  # the agent sees every step, also while the labeller drives (it keeps its own history)
             mine = np.asarray(agent.act(obs, info), dtype=np.float32)
+            if rows["time"]:  # hand over (or back) on what the last step led to
+                taken, calm_s = takeover.update(taken, calm_s, info, label, mine, dt)
             act, who = (label, 0) if taken else (mine, 1)
         rows["driver"].append(who)
         nobs, reward, terminated, truncated, ninfo = env.step(act)
@@ -105,8 +114,6 @@ def drive(env, agent: Agent, seed: int, record_images: bool = True, weather: str
         obs, info = nobs, ninfo
         if terminated or truncated:
             break
-        if labeller is not agent:
-            taken, calm_s = takeover.update(taken, calm_s, info, dt)
     steps = {k: np.asarray(v) for k, v in rows.items() if v}
     final = {"image": obs["image"], "position": info["position"], "yaw": info["yaw"], "speed": info["speed"],
              "command": obs["command"]}

@@ -57,9 +57,10 @@ class CollectConfig:
         labels: the expert. When ``agent`` is another agent (DAgger: the learner drives, the expert
         labels the states it reaches), the labeller acts on every step too but only drives while it
         has taken over.
-    takeover_offset_m: DAgger only: when the agent strays more than this from the lane centre [m], the
-        labeller drives until the ego is back within ``takeover_offset_m / 4`` and heading within 0.1 rad
-        for ``takeover_s`` (0: never take over; the episode ends where the agent fails).
+    takeover_offset_m: DAgger only: when the agent strays more than this from the lane centre [m], or
+        the labeller brakes hard (brake >= 0.3) and the agent does not, the labeller drives until the
+        ego is back within ``takeover_offset_m / 4`` and heading within 0.1 rad with the labeller not
+        braking for ``takeover_s`` (0: never take over; the episode ends where the agent fails).
     takeover_s: how long the ego must be back on its lane before the agent drives again [s].
     """
 

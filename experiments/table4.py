@@ -1,0 +1,140 @@
+"""Paper Table IV: the AddNoise benchmark for several agents, in the paper's layout, beside the paper's rows.
+
+    python -m experiments.table4 --agents expert vtgnet cilrs_pp cilrs --episodes-per-task 60 --workers 2
+
+Each agent runs the full grid (6 tasks) with ``python -m vtg_gym.benchmark`` into ``RUNS/<agent>``
+(resumable: a rerun skips finished episodes), then ``OUT/<agent>/results.json`` and ``episodes.csv``
+are copied next to ``OUT/table4.md``: success % per task with 95% Wilson intervals, route completion
+and outcomes by class, the paper's rows (CARLA) for reference, and our VTGNet against the paper's row
+column by column. Learned agents use the released checkpoints unless ``--checkpoint NAME=PATH``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import shutil
+import sys
+import time
+from pathlib import Path
+
+from vtg_gym.benchmark.metrics import format_table
+from vtg_gym.benchmark.runner import BenchmarkConfig, run_benchmark
+from vtg_gym.benchmark.tasks import GROUPS, TASKS
+
+#: Paper Table IV, success % over 60 episodes per task (CARLA, AddNoise).
+PAPER_TABLE4 = {
+    "VTGNet": (93.3, 75.0, 43.3, 40.0, 35.0, 33.3),
+    "CILRS++": (95.0, 86.7, 15.0, 13.3, 23.3, 25.0),
+    "CILRS": (1.7, 3.3, 8.3, 3.3, 10.0, 3.3),
+}
+#: Table IV's column order: (group, traffic) -> task name.
+COLUMNS = [next(n for n, t in TASKS.items() if t.group == g and n.endswith(tr)) for g in GROUPS
+           for tr in ("Empty", "Dynamic")]
+SHORT = {"TrainingConditions": "Train", "NewVehicle": "NewVeh", "NewVehicleTown": "NewVeh&Town"}
+
+
+def column_title(task: str) -> str:
+    base, traffic = task.rsplit("-", 1)
+    return f"{SHORT.get(base, base)} {traffic}"
+
+
+def cell(r: dict | None) -> str:
+    if r is None:
+        return "-"
+    lo, hi = r["ci95"]
+    return f"{100 * r['success_rate']:.1f} [{100 * lo:.0f}, {100 * hi:.0f}]"
+
+
+def render(results: dict[str, dict], walls: dict[str, float], episodes: int) -> str:
+    head = "| agent | " + " | ".join(column_title(t) for t in COLUMNS) + " |"
+    rule = "|---" * (len(COLUMNS) + 1) + "|"
+    lines = [f"# Table IV: AddNoise benchmark, success % [95% CI], {episodes} episodes per task", "",
+             head, rule]
+    for agent, res in results.items():
+        lines.append(f"| {agent} | " + " | ".join(cell(res.get(t)) for t in COLUMNS) + " |")
+    for name, row in PAPER_TABLE4.items():
+        lines.append(f"| *{name} (paper, CARLA)* | " + " | ".join(f"*{v:.1f}*" for v in row) + " |")
+    if "vtgnet" in results:
+        lines += ["", "## VTGNet against the paper's row (percentage points)", "", head.replace("agent", "row"), rule]
+        ours = [results["vtgnet"].get(t) for t in COLUMNS]
+        lines.append("| ours - paper | " + " | ".join(
+            "-" if r is None else f"{100 * r['success_rate'] - p:+.1f}" for r, p in zip(ours, PAPER_TABLE4["VTGNet"]))
+            + " |")
+    lines += ["", "## Route completion and outcomes", "",
+              "| agent | task | success % | route % | static | vehicle | pedestrian | timeout | off route |",
+              "|---|---|---|---|---|---|---|---|---|"]
+    for agent, res in results.items():
+        for t in COLUMNS:
+            r = res.get(t)
+            if r is None:
+                continue
+            c = r["collisions"]
+            lines.append(f"| {agent} | {t} | {100 * r['success_rate']:.1f} | {100 * r['route_completion']:.1f} | "
+                         f"{c['static']} | {c['vehicle']} | {c['pedestrian']} | {r['timeouts']} | "
+                         f"{r.get('off_route', 0)} |")
+    lines += ["", "Wall time of each agent's grid run (this invocation; 0 when every episode was already done): "
+              + ", ".join(f"{a} {w / 60:.1f} min" for a, w in walls.items()), ""]
+    return "\n".join(lines)
+
+
+def parse_checkpoints(items: list[str]) -> dict[str, str]:
+    out = {}
+    for item in items:
+        name, sep, path = item.partition("=")
+        if not sep or not name or not path:
+            raise ValueError(f"--checkpoint takes NAME=PATH, got {item!r}")
+        out[name] = path
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(prog="python -m experiments.table4", description=__doc__,
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--agents", nargs="+", default=["expert", "vtgnet", "cilrs_pp", "cilrs"],
+                   help="registered agent names (in table order)")
+    p.add_argument("--episodes-per-task", type=int, default=60, help="episodes per task (the paper: 60)")
+    p.add_argument("--workers", type=int, default=2, help="benchmark worker processes")
+    p.add_argument("--seed", type=int, default=0, help="benchmark seed: the same routes for every agent")
+    p.add_argument("--checkpoint", action="append", default=[], metavar="NAME=PATH",
+                   help="a checkpoint for agent NAME instead of its released one (repeatable)")
+    p.add_argument("--runs", default="runs/table4", help="benchmark run directories (one per agent)")
+    p.add_argument("--out", default="experiments/results/table4", help="where table4.md and the results go")
+    p.add_argument("--quiet", action="store_true", help="no progress bars")
+    args = p.parse_args(argv)
+    try:
+        checkpoints = parse_checkpoints(args.checkpoint)
+        if args.episodes_per_task < 1:
+            raise ValueError(f"--episodes-per-task must be >= 1, got {args.episodes_per_task}")
+    except ValueError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    out = Path(args.out)
+    results, walls = {}, {}
+    for agent in args.agents:
+        kwargs = {"checkpoint": checkpoints[agent]} if agent in checkpoints else {}
+        cfg = BenchmarkConfig(agent=agent, agent_kwargs=kwargs, tasks=tuple(TASKS),
+                              episodes_per_task=args.episodes_per_task, seed=args.seed)
+        run_dir = Path(args.runs) / agent
+        t0 = time.perf_counter()
+        try:
+            run = run_benchmark(run_dir, cfg, workers=args.workers, progress=not args.quiet)
+        except KeyboardInterrupt:
+            print("interrupted: rerun the same command to continue", file=sys.stderr)
+            return 130
+        walls[agent] = time.perf_counter() - t0 if run["episodes_run"] else 0.0
+        results[agent] = run["results"]
+        (out / agent).mkdir(parents=True, exist_ok=True)
+        for name in ("results.json", "episodes.csv"):
+            shutil.copyfile(run_dir / name, out / agent / name)
+        (out / agent / "run.json").write_text(json.dumps(
+            {"benchmark": cfg.to_json(), "wall_s_this_invocation": round(walls[agent], 1)}, indent=2))
+        print(format_table(agent, run["results"]))
+    text = render(results, walls, args.episodes_per_task)
+    (out / "table4.md").write_text(text)
+    print(text)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
