@@ -1,6 +1,7 @@
 import math
 
 import numpy as np
+import torch
 import pytest
 
 from agents.data.geometry import from_body_frame, to_body_frame
@@ -113,3 +114,24 @@ def test_frames_resize_to_the_network_input():
     test_ep = data.split("test")[0]
     assert test_ep.frames.shape[1:] == (3, 20, 30)
     assert data.split("train")[0].frames is None
+
+
+def test_frame_cache_serves_the_same_frames_and_never_a_stale_episode(tmp_path):
+    from agents.data.synthetic import SyntheticConfig, write_fixture
+    from vtg_gym.dataset import load, write_episode
+
+    path = write_fixture(SyntheticConfig(out=str(tmp_path / "d"), episodes=3, steps=60, height=H, width=W))
+    first = OfflineData(path, (20, 30), seed=0)
+    caches = sorted((tmp_path / "d" / ".cache" / "frames_20x30").glob("*.npy"))
+    assert len(caches) == 3
+    again = OfflineData(path, (20, 30), seed=0)
+    for a, b in zip(first.episodes, again.episodes):
+        assert torch.equal(a.frames, b.frames)
+    ds = load(path)  # rewrite episode 0 with other images: its cache entry must not be used
+    ep = ds[0]
+    steps = {k: ep[k] for k in ep.keys()}
+    steps["image"] = 255 - steps["image"]
+    write_episode(path, 0, steps, ep.attrs)
+    fresh = OfflineData(path, (20, 30), seed=0)
+    assert not torch.equal(fresh.episodes[0].frames, first.episodes[0].frames)
+    assert torch.equal(fresh.episodes[1].frames, first.episodes[1].frames)

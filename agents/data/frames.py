@@ -1,6 +1,16 @@
-"""Camera frames at the network's input size, kept as uint8 [T,3,H,W] tensors (channels first)."""
+"""Camera frames at the network's input size, kept as uint8 [T,3,H,W] tensors (channels first).
+
+Decompressing and resizing an episode's images costs far more than reading them back at the input
+size, so ``cached_model_frames`` keeps the resized frames in ``DATASET/.cache/frames_HxW/`` (one
+``.npy`` per episode, named by the episode file's size and time, so a rewritten episode is not served
+stale frames). The cache is only an optimisation: delete it freely; a read-only dataset is not cached.
+"""
 
 from __future__ import annotations
+
+import os
+from collections.abc import Callable
+from pathlib import Path
 
 import numpy as np
 import torch
@@ -21,3 +31,36 @@ def to_model_frames(images: np.ndarray, height: int, width: int, chunk: int = 25
         y = F.interpolate(x, size=(height, width), mode="bilinear", align_corners=False, antialias=True)
         out[s:s + chunk] = y.round_().clamp_(0, 255).to(torch.uint8)
     return out
+
+
+def cache_file(episode_file: str | os.PathLike, kind: str) -> Path:
+    """Where the cache ``kind`` (e.g. ``frames_64x144``) keeps what it derives from ``episode_file``."""
+    path = Path(episode_file)
+    st = path.stat()
+    return path.parent.parent / ".cache" / kind / f"{path.stem}.{st.st_size}-{st.st_mtime_ns}.npy"
+
+
+def load_cached(path: Path, make: Callable[[], np.ndarray]) -> np.ndarray:
+    """The array cached at ``path``, or ``make()`` written there atomically (if the disk allows)."""
+    if path.is_file():
+        try:
+            return np.load(path, allow_pickle=False)
+        except (OSError, ValueError):
+            pass  # a damaged cache file: rebuild it
+    value = make()
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+        with open(tmp, "wb") as f:
+            np.save(f, value)
+        os.replace(tmp, path)
+    except OSError:
+        pass  # a read-only dataset: no cache
+    return value
+
+
+def cached_model_frames(episode_file: str | os.PathLike, read_images: Callable[[], np.ndarray], height: int,
+                        width: int) -> torch.Tensor:
+    """``to_model_frames(read_images(), height, width)``, through the episode's frame cache."""
+    path = cache_file(episode_file, f"frames_{height}x{width}")
+    return torch.from_numpy(load_cached(path, lambda: to_model_frames(read_images(), height, width).numpy()))

@@ -15,9 +15,14 @@ from typing import Any
 import numpy as np
 import torch
 
-from agents.data.frames import to_model_frames
+from agents.data.frames import cached_model_frames
 from agents.data.splits import SPLITS, split_episodes
 from agents.data.windows import EpisodeWindows, episode_windows
+
+
+#: The per-step fields training reads (the images go through the frame cache).
+_FIELDS = ("position", "yaw", "speed", "command", "noise", "expert_action", "expert_plan", "lane_offset",
+           "heading_error")
 
 
 @dataclass
@@ -81,26 +86,25 @@ class OfflineData:
         if unknown:
             raise ValueError(f"unknown splits {sorted(unknown)}; valid: {SPLITS}")
         self.episodes: list[EpisodeData] = []
-        # Reading an episode decompresses all of it; convert its frames while it is in memory and drop
-        # those of splits not asked for once the split (which needs every episode's weather) is known.
+        # Frames are converted (or read from the frame cache) while reading; those of splits not asked
+        # for are dropped once the split (which needs every episode's weather) is known.
         convert = frame_size is not None and bool(frame_splits)
         self.splits = {s: [] for s in SPLITS}
         for ds in datasets:
             base = len(self.episodes)
             raw_weather: list[str] = []
             for i in range(len(ds)):
-                ep = ds[i]
-                raw_weather.append(str(ep.attrs.get("weather", "unknown")))
-                keys = ep.keys()
+                ep, attrs = ds.read(i, _FIELDS)
+                raw_weather.append(str(attrs.get("weather", "unknown")))
                 self.episodes.append(EpisodeData(
-                    index=base + i, attrs=dict(ep.attrs),
+                    index=base + i, attrs=attrs,
                     speed=np.asarray(ep["speed"], np.float32),
                     command=np.asarray(ep["command"], np.int64),
                     noise=np.asarray(ep["noise"], bool),
                     expert_action=np.asarray(ep["expert_action"], np.float32),
                     windows=episode_windows(ep["position"], ep["yaw"], ep["speed"], ep["noise"]),
-                    frames=to_model_frames(ep["image"], *frame_size) if convert else None,
-                    plan=np.asarray(ep["expert_plan"], np.float32) if "expert_plan" in keys else None,
+                    frames=self._frames(ds, i) if convert else None,
+                    plan=np.asarray(ep["expert_plan"], np.float32) if "expert_plan" in ep else None,
                     lane_offset=np.asarray(ep["lane_offset"], np.float32),
                     heading_error=np.asarray(ep["heading_error"], np.float32),
                 ))
@@ -111,19 +115,28 @@ class OfflineData:
             if self.split_of[ep.index] not in frame_splits:
                 ep.frames = None
 
+    def episode_file(self, index: int):
+        """The dataset file episode ``index`` was read from."""
+        ds, i = self._where[index]
+        return ds.path(i)
+
+    def _frames(self, ds: Any, i: int) -> torch.Tensor:
+        return cached_model_frames(ds.path(i), lambda: ds.read(i, ["image"])[0]["image"], *self.frame_size)
+
     def load_frames(self, index: int) -> torch.Tensor:
         """Frames of episode ``index`` at the network input size (loaded once, then kept)."""
         ep = self.episodes[index]
         if ep.frames is None:
             if self.frame_size is None:
                 raise ValueError("this OfflineData was opened without a frame size")
-            ep.frames = to_model_frames(self.raw_images(index), *self.frame_size)
+            ds, i = self._where[index]
+            ep.frames = self._frames(ds, i)
         return ep.frames
 
     def raw_images(self, index: int) -> np.ndarray:
         """The episode's camera images at their recorded size, uint8 [T,H,W,3] (read from disk)."""
         ds, i = self._where[index]
-        return np.asarray(ds[i]["image"])
+        return np.asarray(ds.read(i, ["image"])[0]["image"])
 
     def split(self, name: str) -> list[EpisodeData]:
         if name not in self.splits:

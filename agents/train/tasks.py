@@ -26,11 +26,13 @@ from agents.data.batching import (
     make_clips,
     pack_batches,
 )
+from agents.data.frames import cache_file, load_cached
 from agents.data.offline import EpisodeData, OfflineData
 from agents.data.stats import format_counts, image_channel_stats, moment_stats, sample_counts
 from agents.data.splits import SPLITS
 from agents.data.windows import recent_noise
 from agents.nn.normalizer import IMAGENET_MEAN, IMAGENET_STD
+from agents.train.checkpoint import state_digest
 from agents.train.config import TrainConfig
 from agents.trajectory.losses import trajectory_loss
 from agents.trajectory.spec import CONTROL_HZ, PAST_OFFSETS
@@ -144,15 +146,24 @@ class TrajectoryTask:
         was = enc.training
         enc.eval()
         frames = 0
-        with torch.no_grad():
-            for ep in data.episodes:
-                if ep.frames is not None:
-                    ep.pooled = torch.cat([enc.pooled(model.image_norm(ep.frames[i:i + 256]))
-                                           for i in range(0, len(ep.frames), 256)]).to(torch.float16)
-                    ep.frames = None  # the trunk is fixed: the pixels are not needed any more
-                    frames += len(ep.pooled)
+        h, w = data.frame_size
+        key = state_digest("trunk", {"size": [h, w], "fast_cpu": enc.fast_cpu,
+                                     "norm": model.image_norm.mean.tolist() + model.image_norm.std.tolist()},
+                           enc.trunk.state_dict())[:16]
+
+        def features(ep: EpisodeData) -> np.ndarray:
+            with torch.no_grad():
+                return torch.cat([enc.pooled(model.image_norm(ep.frames[i:i + 256]))
+                                  for i in range(0, len(ep.frames), 256)]).to(torch.float16).numpy()
+
+        for ep in data.episodes:
+            if ep.frames is not None:
+                path = cache_file(data.episode_file(ep.index), f"pooled_{key}")
+                ep.pooled = torch.from_numpy(load_cached(path, lambda: features(ep)))
+                ep.frames = None  # the trunk is fixed: the pixels are not needed any more
+                frames += len(ep.pooled)
         enc.train(was)
-        log(f"frozen trunk: cached pooled features of {frames} frames")
+        log(f"frozen trunk: pooled features of {frames} frames (cached in the datasets' .cache/pooled_{key})")
 
     def train_mode(self, model: nn.Module) -> None:
         """model.train(), with a frozen trunk's batch norms kept in eval mode."""

@@ -18,7 +18,7 @@ import json
 import os
 import re
 import zipfile
-from collections.abc import Iterator
+from collections.abc import Iterable, Iterator
 from pathlib import Path
 from typing import Any
 
@@ -167,6 +167,25 @@ class Dataset:
     def __iter__(self) -> Iterator[Episode]:
         for i in range(len(self)):
             yield self[i]
+
+    def path(self, index: int) -> Path:
+        """The file of the ``index``-th episode."""
+        return self._paths[index]
+
+    def read(self, index: int, names: Iterable[str]) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
+        """Only the per-step arrays ``names`` (those the episode has) and the attributes of the
+        ``index``-th episode: a reader that does not need the images does not decompress them."""
+        path = self._paths[index]
+        try:
+            with np.load(path, allow_pickle=False) as z:
+                attrs = json.loads(str(z[_ATTRS_KEY]))
+                arrays = {n: z[n] for n in names if n in z.files}
+        except (zipfile.BadZipFile, EOFError, OSError, ValueError, KeyError) as e:
+            raise DatasetError(f"corrupted episode file {path}: {e}") from e
+        lengths = {n: len(a) for n, a in arrays.items()}
+        if len(set(lengths.values())) > 1:
+            raise DatasetError(f"malformed episode file {path}: fields have different lengths {lengths}")
+        return arrays, attrs
 
     def __repr__(self) -> str:
         return f"Dataset({str(self.root)!r}, episodes={len(self)})"
