@@ -108,3 +108,7 @@ def test_benchmark_runs_a_learned_agent(checkpoints, tmp_path):
     assert rc == 0
     res = json.loads((tmp_path / "results.json").read_text())
     assert res["NewVehicleTown-Empty"]["episodes"] == 5
+    ep = json.loads((tmp_path / "episodes" / "NewVehicleTown-Empty" / "ep_0000.json").read_text())
+    trace = ep["trace"]
+    assert len(trace["sigma_m"]) == len(trace["time_s"]) == ep["steps"] and all(s > 0 for s in trace["sigma_m"])
+    assert trace["safe_stop"] == [0.0] * ep["steps"]

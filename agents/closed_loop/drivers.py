@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 import torch
 
-from agents.closed_loop.tracker import TrajectoryTracker, YawRate, gains_for
+from agents.closed_loop.tracker import TRAJECTORY_DT_S, TrajectoryTracker, YawRate, gains_for
 from agents.data.frames import to_model_frames
 from agents.driving.planner import planner_for
 from agents.release import released
@@ -29,11 +29,22 @@ from agents.train.checkpoint import load_model
 
 class TrajectoryAgent:
     """Drive by tracking a trajectory model's plan. ``last_plan`` and ``last_uncertainty`` (the mean
-    predicted standard deviation of the plan's positions [m], or None) describe the latest step."""
+    predicted standard deviation of the plan's positions [m], or None) describe the latest step.
+
+    checkpoint: a trajectory model ('' = the released VTGNet). threads: torch threads.
+    safe_stop_sigma_m: when > 0, a plan whose uncertainty exceeds it is not followed at speed: the
+        vehicle brakes to a stop along it (at ``SAFE_STOP_DECEL_M_S2``) while the uncertainty stays
+        above, and drives on when it falls below [m].
+    """
 
     needs_camera = True
+    SAFE_STOP_DECEL_M_S2 = 4.0
 
-    def __init__(self, checkpoint: str = "", threads: int = 1):
+    def __init__(self, checkpoint: str = "", threads: int = 1, safe_stop_sigma_m: float = 0.0):
+        if safe_stop_sigma_m < 0:
+            raise ValueError(f"safe_stop_sigma_m must be >= 0 (0: off), got {safe_stop_sigma_m}")
+        self.safe_stop_sigma_m = float(safe_stop_sigma_m)
+        self.safe_stopping = False
         torch.set_num_threads(int(threads))
         checkpoint = checkpoint or str(released("vtgnet"))
         self.model, doc = load_model(checkpoint)
@@ -62,7 +73,17 @@ class TrajectoryAgent:
         self.last_plan = plan
         if out.log_var is not None:
             self.last_uncertainty = float(torch.exp(0.5 * out.log_var[0, :, :2]).mean())
+        self.safe_stopping = bool(self.safe_stop_sigma_m and self.last_uncertainty is not None
+                                  and self.last_uncertainty > self.safe_stop_sigma_m)
+        if self.safe_stopping:  # the plan's path, at speeds that brake to a stop along it
+            plan = plan.copy()
+            t = TRAJECTORY_DT_S * np.arange(1, len(plan) + 1)
+            plan[:, 2] = np.maximum(speed - self.SAFE_STOP_DECEL_M_S2 * t, 0.0)
         return self.tracker.act(plan, speed, self.yaw_rate.update(yaw))
+
+    def signals(self) -> dict[str, float | None]:
+        """What the benchmark traces per step: the plan's uncertainty [m] and whether it safe-stops."""
+        return {"sigma_m": self.last_uncertainty, "safe_stop": float(self.safe_stopping)}
 
 
 class ControlAgent:

@@ -3,7 +3,9 @@
 Layout of ``--out``::
 
     OUT/benchmark.json                   the run's options (agent, seed, episodes, noise...)
-    OUT/episodes/<task>/ep_0007.json     one finished episode (written atomically)
+    OUT/episodes/<task>/ep_0007.json     one finished episode (written atomically), with its per-step
+                                         ``trace``: time, route progress, speed, noise flag and what the
+                                         agent reports by ``signals()`` (e.g. VTGNet's uncertainty)
     OUT/results.json                     per-task aggregates (see ``metrics.aggregate``)
     OUT/episodes.csv                     one row per finished episode
 
@@ -117,8 +119,17 @@ def run_episode(ep: BenchmarkEpisode, setup: tuple[str, BenchmarkConfig, str], s
     obs, info = env.reset(seed=s.seed, options={"weather": s.weather})
     agent.reset(env)
     steps = 0
+    signals = getattr(agent, "signals", None)  # per-step numbers an agent reports (e.g. its uncertainty)
+    trace: dict[str, list] = {"time_s": [], "route_progress_m": [], "speed": [], "noise": []}
     while True:
-        obs, _, terminated, truncated, info = env.step(agent.act(obs, info))
+        action = agent.act(obs, info)
+        for key, value in ({**(signals() if signals else {})}).items():
+            trace.setdefault(key, []).append(None if value is None else round(float(value), 4))
+        trace["time_s"].append(round(float(info["time_s"]), 3))
+        trace["route_progress_m"].append(round(float(info["route_progress_m"]), 2))
+        trace["speed"].append(round(float(info["speed"]), 2))
+        trace["noise"].append(bool(info.get("noise_active", False)))
+        obs, _, terminated, truncated, info = env.step(action)
         steps += 1
         if terminated or truncated:
             break
@@ -128,8 +139,9 @@ def run_episode(ep: BenchmarkEpisode, setup: tuple[str, BenchmarkConfig, str], s
            "route_completion": float(info["route_completion"]), "route_length_m": float(info["route_length_m"]),
            "distance_to_goal_m": float(info["distance_to_goal_m"]), "time_s": float(info["time_s"]),
            "time_limit_s": float(info["time_limit_s"]), "steps": steps, "noise_events": int(info["noise_events"]),
-           "wall_s": time.perf_counter() - t0, "agent": cfg.agent}
-    _atomic_json(episode_file(Path(out), ep), row)
+           "wall_s": time.perf_counter() - t0, "agent": cfg.agent,
+           "final_position": [round(float(v), 2) for v in info["position"][:2]]}
+    _atomic_json(episode_file(Path(out), ep), {**row, "trace": trace})
     return row, state
 
 
@@ -139,7 +151,9 @@ def _load_rows(out: Path, episodes: list[BenchmarkEpisode]) -> dict[str, dict]:
         path = episode_file(out, ep)
         if path.is_file():
             try:
-                rows[ep.key] = json.loads(path.read_text())
+                doc = json.loads(path.read_text())
+                doc.pop("trace", None)
+                rows[ep.key] = doc
             except json.JSONDecodeError:
                 path.unlink()  # cannot happen with atomic writes; rerun it rather than trust it
     return rows

@@ -1,0 +1,190 @@
+"""VTGNet's uncertainty as a failure warning (paper V-C), and what a safe-stop on it does.
+
+    python -m experiments.uncertainty --checkpoint agents/checkpoints/vtgnet.pt --data DATA \\
+        --run runs/table4/vtgnet [--safe-stop-run runs/uncertainty/safe_stop] --out experiments/results/uncertainty
+
+1. **Threshold**: VTGNet's predicted sigma (the mean standard deviation of its plan's positions, m) on
+   every trajectory sample of the validation split of DATA; the threshold is its ``--quantile``
+   (0.99: one sample in a hundred of normal driving is above it).
+2. **Failure capture** on a benchmark run of VTGNet (``--run``, whose episode files trace sigma per
+   step): the share of failed episodes (collision or off route) whose sigma exceeded the threshold
+   within ``--window-s`` (2 s) before the failure; the paper reports 80%. Timeouts are counted apart.
+3. **False alarms**: on successful episodes, how often sigma rises above the threshold (a rise within
+   1 s of the previous one is the same alarm), per km driven.
+4. **Safe-stop** (``--safe-stop-run``: the same episodes with ``--agent-kwargs '{"safe_stop_sigma_m": T}'``):
+   failures prevented (failed without, succeeded with) and the episodes it turned into timeouts.
+
+Writes ``OUT/uncertainty.md`` and ``OUT/uncertainty.json``; ``--threshold`` skips step 1.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+
+FAILURES = ("collision", "off_route")
+
+
+def validation_sigma(checkpoint: str, data: list[str]) -> np.ndarray:
+    """Predicted sigma [m] of every validation trajectory sample (the model's own split)."""
+    import torch
+
+    from agents.data.offline import OfflineData
+    from agents.evaluate import predict
+    from agents.train.checkpoint import load_model
+
+    torch.set_num_threads(1)
+    model, doc = load_model(checkpoint)
+    tc = doc.get("train", {}).get("config", {})
+    mc = doc["model"]["config"]
+    d = OfflineData(data, (mc["input_height"], mc["input_width"]), tc.get("split", (0.7, 0.1, 0.2)),
+                    tc.get("seed", 0), frame_splits=())
+    pred = predict(model, d, "val", doc["model"]["name"])
+    if pred.log_var is None:
+        raise ValueError(f"{checkpoint} has no uncertainty head")
+    return np.exp(0.5 * pred.log_var[:, :, :2]).mean(axis=(1, 2))
+
+
+def load_episodes(run: str) -> dict[str, dict]:
+    """Episode documents (with traces) of a benchmark run, by task/index key."""
+    eps = {}
+    for path in sorted(Path(run).glob("episodes/*/ep_*.json")):
+        doc = json.loads(path.read_text())
+        if "trace" not in doc or "sigma_m" not in doc["trace"]:
+            raise ValueError(f"{path} has no sigma trace: rerun the benchmark with this version of vtg_gym")
+        eps[f"{doc['task']}/{doc['index']:04d}"] = doc
+    if not eps:
+        raise ValueError(f"{run} holds no benchmark episodes")
+    return eps
+
+
+def alarm_times(t: np.ndarray, sigma: np.ndarray, threshold: float, merge_s: float = 1.0) -> list[float]:
+    """Times at which sigma rises above ``threshold`` (rises within ``merge_s`` of the last merge)."""
+    above = np.nan_to_num(sigma, nan=0.0) > threshold
+    rises = np.flatnonzero(above & ~np.concatenate([[False], above[:-1]]))
+    out: list[float] = []
+    for i in rises:
+        if not out or t[i] - out[-1] > merge_s:
+            out.append(float(t[i]))
+    return out
+
+
+def capture(eps: dict[str, dict], threshold: float, window_s: float) -> dict:
+    failed = [e for e in eps.values() if e["outcome"] in FAILURES]
+    flagged = []
+    for e in failed:
+        t = np.asarray(e["trace"]["time_s"], float)
+        s = np.asarray([np.nan if v is None else v for v in e["trace"]["sigma_m"]], float)
+        end = float(e["time_s"])
+        recent = t >= end - window_s
+        flagged.append(bool(np.any(np.nan_to_num(s[recent]) > threshold)))
+    ok = [e for e in eps.values() if e["outcome"] == "success"]
+    alarms, km = 0, 0.0
+    for e in ok:
+        t = np.asarray(e["trace"]["time_s"], float)
+        s = np.asarray([np.nan if v is None else v for v in e["trace"]["sigma_m"]], float)
+        alarms += len(alarm_times(t, s, threshold))
+        km += float(e["trace"]["route_progress_m"][-1]) / 1000.0
+    by_kind: dict[str, list[int]] = {}
+    for e, f in zip(failed, flagged):
+        kind = e["collision"] if e["outcome"] == "collision" else e["outcome"]
+        by_kind.setdefault(kind, [0, 0])
+        by_kind[kind][0] += int(f)
+        by_kind[kind][1] += 1
+    return {"episodes": len(eps), "failures": len(failed), "flagged": int(sum(flagged)),
+            "flagged_share": float(np.mean(flagged)) if failed else float("nan"),
+            "by_kind": {k: {"flagged": a, "failures": b} for k, (a, b) in sorted(by_kind.items())},
+            "timeouts": sum(1 for e in eps.values() if e["outcome"] == "timeout"),
+            "successes": len(ok), "success_km": km, "false_alarms": alarms,
+            "false_alarms_per_km": alarms / km if km > 0 else float("nan")}
+
+
+def safe_stop_effect(base: dict[str, dict], stop: dict[str, dict]) -> dict:
+    common = sorted(set(base) & set(stop))
+    prevented = [k for k in common if base[k]["outcome"] in FAILURES and stop[k]["outcome"] == "success"]
+    new_timeouts = [k for k in common if base[k]["outcome"] != "timeout" and stop[k]["outcome"] == "timeout"]
+    lost = [k for k in common if base[k]["outcome"] == "success" and stop[k]["outcome"] != "success"]
+    return {"episodes": len(common),
+            "success_without": sum(base[k]["outcome"] == "success" for k in common),
+            "success_with": sum(stop[k]["outcome"] == "success" for k in common),
+            "failures_without": sum(base[k]["outcome"] in FAILURES for k in common),
+            "failures_with": sum(stop[k]["outcome"] in FAILURES for k in common),
+            "failures_prevented": len(prevented), "new_timeouts": len(new_timeouts),
+            "successes_lost": len(lost)}
+
+
+def render(doc: dict) -> str:
+    c = doc["capture"]
+    lines = ["# VTGNet's uncertainty as a failure warning", "",
+             f"Threshold: sigma > {doc['threshold_m']:.3f} m "
+             + (f"(the {doc['quantile']:.2f} quantile of {doc['validation_samples']} validation samples)"
+                if doc.get("validation_samples") else "(given)"), "",
+             f"Benchmark run: `{doc['run']}`, {c['episodes']} episodes.", "",
+             "| | value |", "|---|---|",
+             f"| failures (collision, off route) | {c['failures']} |",
+             f"| flagged within {doc['window_s']:.0f} s before the failure | {c['flagged']} "
+             f"({100 * c['flagged_share']:.1f}%; the paper: 80%) |"]
+    for kind, v in c["by_kind"].items():
+        lines.append(f"| flagged, {kind} | {v['flagged']} / {v['failures']} |")
+    lines += [f"| timeouts (not counted as failures here) | {c['timeouts']} |",
+              f"| successful episodes | {c['successes']} ({c['success_km']:.1f} km) |",
+              f"| false alarms on them | {c['false_alarms']} ({c['false_alarms_per_km']:.2f} per km) |", ""]
+    if "safe_stop" in doc:
+        s = doc["safe_stop"]
+        lines += [f"## Safe-stop at sigma > {doc['threshold_m']:.3f} m (`{doc['safe_stop_run']}`)", "",
+                  "| | without | with |", "|---|---|---|",
+                  f"| successes | {s['success_without']} | {s['success_with']} |",
+                  f"| failures (collision, off route) | {s['failures_without']} | {s['failures_with']} |", "",
+                  f"Failures prevented: {s['failures_prevented']}; episodes turned into timeouts: "
+                  f"{s['new_timeouts']}; successes lost: {s['successes_lost']} (of {s['episodes']}).", ""]
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(prog="python -m experiments.uncertainty", description=__doc__,
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--checkpoint", default="", help="the VTGNet checkpoint ('' = the released one)")
+    p.add_argument("--data", nargs="*", default=[], help="dataset directories (the model's), for the threshold")
+    p.add_argument("--threshold", type=float, default=0.0, help="use this sigma threshold [m] instead")
+    p.add_argument("--quantile", type=float, default=0.99, help="validation quantile of sigma for the threshold")
+    p.add_argument("--run", required=True, help="benchmark run directory of VTGNet")
+    p.add_argument("--safe-stop-run", default="", help="benchmark run of the same episodes with the safe-stop")
+    p.add_argument("--window-s", type=float, default=2.0, help="how long before a failure a flag counts [s]")
+    p.add_argument("--out", default="experiments/results/uncertainty", help="output directory")
+    args = p.parse_args(argv)
+    try:
+        doc: dict = {"run": args.run, "window_s": args.window_s, "quantile": args.quantile}
+        if args.threshold > 0:
+            doc["threshold_m"] = args.threshold
+        else:
+            if not args.data:
+                raise ValueError("pass --data (to choose the threshold on validation episodes) or --threshold")
+            from agents.release import released
+
+            sigma = validation_sigma(args.checkpoint or str(released("vtgnet")), args.data)
+            doc["threshold_m"] = float(np.quantile(sigma, args.quantile))
+            doc["validation_samples"] = int(len(sigma))
+            doc["validation_sigma_median_m"] = float(np.median(sigma))
+        base = load_episodes(args.run)
+        doc["capture"] = capture(base, doc["threshold_m"], args.window_s)
+        if args.safe_stop_run:
+            doc["safe_stop_run"] = args.safe_stop_run
+            doc["safe_stop"] = safe_stop_effect(base, load_episodes(args.safe_stop_run))
+    except ValueError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "uncertainty.json").write_text(json.dumps(doc, indent=2))
+    text = render(doc)
+    (out / "uncertainty.md").write_text(text)
+    print(text)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,78 @@
+"""The uncertainty study (experiments/uncertainty.py) and VTGNet's safe-stop option."""
+
+import json
+
+import gymnasium as gym
+import numpy as np
+import pytest
+import torch
+
+import vtg_gym  # noqa: F401
+from agents.registry import get as get_model
+from agents.train.checkpoint import save_checkpoint
+from agents_helpers import scratch_dir, tiny_config
+from experiments.uncertainty import alarm_times, capture, main, safe_stop_effect
+from vtg_gym.agent import make_agent
+
+
+def _episode(task, index, outcome, sigma, collision="none", dt=0.5, km=0.2):
+    t = list(np.arange(len(sigma)) * dt)
+    return {"task": task, "index": index, "outcome": outcome, "collision": collision, "time_s": t[-1] + dt,
+            "trace": {"time_s": t, "sigma_m": sigma, "route_progress_m": list(np.linspace(0, km * 1000, len(sigma))),
+                      "speed": [5.0] * len(sigma), "noise": [False] * len(sigma)}}
+
+
+def test_alarms_merge_rises_within_a_second():
+    t = np.arange(10) * 0.25
+    s = np.array([0, 2, 0, 2, 0, 0, 0, 0, 2, 2])
+    assert alarm_times(t, s, 1.0) == [0.25, 2.0]
+
+
+def test_capture_counts_flags_before_failures_and_alarms_per_km():
+    eps = {
+        "A/0000": _episode("A", 0, "collision", [0.1] * 10 + [0.9, 0.1], collision="static"),  # flagged
+        "A/0001": _episode("A", 1, "off_route", [0.9] + [0.1] * 11),                         # too early
+        "A/0002": _episode("A", 2, "success", [0.1, 0.9, 0.1, 0.1, 0.1, 0.9, 0.1], km=0.5),   # 2 alarms
+        "A/0003": _episode("A", 3, "timeout", [0.1] * 5),
+    }
+    c = capture(eps, threshold=0.5, window_s=2.0)
+    assert (c["failures"], c["flagged"], c["timeouts"], c["successes"]) == (2, 1, 1, 1)
+    assert c["by_kind"] == {"off_route": {"flagged": 0, "failures": 1}, "static": {"flagged": 1, "failures": 1}}
+    assert c["false_alarms"] == 2 and c["false_alarms_per_km"] == pytest.approx(4.0)
+    stop = dict(eps, **{"A/0000": _episode("A", 0, "success", [0.1] * 3), "A/0002": _episode("A", 2, "timeout", [0.1])})
+    s = safe_stop_effect(eps, stop)
+    assert (s["failures_prevented"], s["new_timeouts"], s["successes_lost"]) == (1, 1, 1)
+
+
+def test_cli_on_a_run_directory(tmp_path):
+    for key, doc in {"A/0000": _episode("A", 0, "collision", [0.1, 0.9], collision="vehicle"),
+                     "A/0001": _episode("A", 1, "success", [0.1, 0.2])}.items():
+        path = tmp_path / "run" / "episodes" / "A" / f"ep_{int(key[-4:]):04d}.json"
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(json.dumps(doc))
+    assert main(["--run", str(tmp_path / "run"), "--threshold", "0.5", "--out", str(tmp_path / "out")]) == 0
+    doc = json.loads((tmp_path / "out" / "uncertainty.json").read_text())
+    assert doc["capture"]["flagged"] == 1 and doc["capture"]["false_alarms"] == 0
+    assert "the paper: 80%" in (tmp_path / "out" / "uncertainty.md").read_text()
+    assert main(["--run", str(tmp_path / "run"), "--out", str(tmp_path / "o2")]) == 2  # no threshold, no data
+
+
+def test_safe_stop_brakes_while_the_plan_is_uncertain():
+    torch.manual_seed(0)
+    cfg = tiny_config("vtgnet")
+    ckpt = str(save_checkpoint(scratch_dir("safe") / "best.pt", "vtgnet", cfg, get_model("vtgnet").make(cfg)))
+    with pytest.raises(ValueError, match="safe_stop_sigma_m"):
+        make_agent("vtgnet", checkpoint=ckpt, safe_stop_sigma_m=-1)
+    env = gym.make("vtg_gym/Drive-v0", route_length_m=(60, 100), camera={"height": 32, "width": 48})
+    try:
+        for threshold, stops in ((1e-6, True), (1e6, False)):
+            agent = make_agent("vtgnet", checkpoint=ckpt, safe_stop_sigma_m=threshold)
+            obs, info = env.reset(seed=0)
+            agent.reset(env)
+            a = agent.act(obs, info)
+            assert agent.signals()["safe_stop"] == float(stops)
+            assert agent.signals()["sigma_m"] == agent.last_uncertainty > 0
+            if stops:  # from rest it holds the brake, whatever the untrained plan says
+                assert a[1] == 0.0 and a[2] == 1.0
+    finally:
+        env.close()
