@@ -10,6 +10,7 @@ fails a task, the tracker or the label is to blame, not the network.
 
 from __future__ import annotations
 
+import dataclasses
 from typing import Any
 
 import numpy as np
@@ -31,7 +32,9 @@ class ExpertPlanAgent:
     def reset(self, env: Any) -> None:
         self.expert.reset(env)
         spec = env.unwrapped.vehicle_spec
-        self.tracker = TrajectoryTracker(spec, gains_for(spec), dt_s=env.unwrapped.config.dt)
+        # the expert plans in this vehicle's own frame: no camera-mount shift
+        gains = dataclasses.replace(gains_for(spec), plan_origin_m=0.0)
+        self.tracker = TrajectoryTracker(spec, gains, dt_s=env.unwrapped.config.dt)
         self.yaw_rate = YawRate(env.unwrapped.config.dt)
 
     def act(self, obs: dict[str, Any], info: dict[str, Any]) -> np.ndarray:

@@ -31,7 +31,7 @@ import numpy as np
 
 from agents.trajectory.spec import CONTROL_HZ, STRIDE
 from vtg_gym.expert.longitudinal import SpeedController
-from vtg_gym.vehicles.spec import VehicleSpec
+from vtg_gym.vehicles.spec import CAR, MOTORCYCLE, VehicleSpec
 
 TRAJECTORY_DT_S = STRIDE / CONTROL_HZ  # seconds between a plan's points
 
@@ -45,11 +45,19 @@ class TrackerGains:
     yaw_damping: steering correction per radian of difference between the pure-pursuit angle and the
         angle the measured yaw rate implies [-] (0: none).
     speed_preview_s: the target speed is the trajectory's speed this far ahead [s].
+    pull_away_speed_m_s, pull_away_preview_s: below this speed the target is read this far ahead
+        instead: a learned plan from rest hedges between waiting and going, and its first points are
+        too slow to overcome standstill, while it does say where it means to be in a second (the
+        inertia problem; the CIL agent likewise adds throttle when stopped and the model wants to move)
+        [m/s, s].
     max_speed_m_s: the target speed never exceeds this [m/s] (40 km/h: the data's cruise speed).
     kp_per_s, ki_per_s2: PI gains of the speed controller, desired acceleration per m/s of error
         [1/s] and per m of integrated error [1/s^2].
     integral_limit_m: clamp of the integrated speed error [m].
     stop_speed_m_s: a target below this is a stop: the vehicle brakes to a standstill and holds [m/s].
+    plan_origin_m: where the plan's origin lies ahead of this vehicle's origin [m]. A network trained on
+        one vehicle's camera plans from where that vehicle's origin would be behind the camera; on a
+        vehicle whose camera sits elsewhere the plan is shifted by the difference of the mounts.
     """
 
     lookahead_min_m: float = 3.0
@@ -57,11 +65,14 @@ class TrackerGains:
     lookahead_max_m: float = 9.0
     yaw_damping: float = 1.25
     speed_preview_s: float = 0.4
+    pull_away_speed_m_s: float = 2.0
+    pull_away_preview_s: float = 1.0
     max_speed_m_s: float = 40.0 / 3.6
     kp_per_s: float = 2.5
     ki_per_s2: float = 0.15
     integral_limit_m: float = 4.0
     stop_speed_m_s: float = 0.3
+    plan_origin_m: float = 0.0
 
 
 #: Gains per vehicle name (geometry and actuator limits come from the vehicle spec). The car uses the
@@ -69,9 +80,11 @@ class TrackerGains:
 #: pursuit, slower back to the lane than the expert's pursuit of the route; the short motorcycle needs
 #: that sooner after a perturbation: a shorter look-ahead and more damping (the expert's own gains
 #: left it 1.5 m off its lane and into a kerb-side lamp in 2 of 20 NewVehicle-Empty episodes).
+#: The learned planners train on the car's camera; the motorcycle's camera sits nearer its origin.
 TRACKER_GAINS: dict[str, TrackerGains] = {
     "car": TrackerGains(),
-    "motorcycle": TrackerGains(lookahead_min_m=2.5, lookahead_gain_s=0.35, lookahead_max_m=7.0, yaw_damping=1.5),
+    "motorcycle": TrackerGains(lookahead_min_m=2.5, lookahead_gain_s=0.35, lookahead_max_m=7.0, yaw_damping=1.5,
+                               plan_origin_m=MOTORCYCLE.camera.forward_m - CAR.camera.forward_m),
 }
 
 
@@ -141,23 +154,29 @@ class TrajectoryTracker:
         self._last_steer = float(np.clip(delta / spec.max_steer_rad, -1.0, 1.0))
         return self._last_steer
 
-    def target_speed(self, trajectory: np.ndarray) -> float:
-        """The plan's speed ``speed_preview_s`` ahead, within [0, max_speed_m_s] [m/s]."""
+    def target_speed(self, trajectory: np.ndarray, speed: float = np.inf) -> float:
+        """The plan's speed ``speed_preview_s`` ahead (``pull_away_preview_s`` below
+        ``pull_away_speed_m_s``), within [0, max_speed_m_s] [m/s]."""
+        g = self.gains
         t = TRAJECTORY_DT_S * np.arange(1, len(trajectory) + 1)
-        v = float(np.interp(self.gains.speed_preview_s, t, np.asarray(trajectory, dtype=float)[:, 2]))
-        return min(max(v, 0.0), self.gains.max_speed_m_s)
+        preview = g.pull_away_preview_s if speed < g.pull_away_speed_m_s else g.speed_preview_s
+        v = float(np.interp(preview, t, np.asarray(trajectory, dtype=float)[:, 2]))
+        return min(max(v, 0.0), g.max_speed_m_s)
 
     def stop_distance(self, trajectory: np.ndarray) -> float:
-        """Distance along the plan [m] to its first point slower than ``stop_speed_m_s`` (inf: no stop)."""
+        """Distance along the plan [m] to where it comes to a stop and stays: its first point slower than
+        ``stop_speed_m_s`` from which it moves less than 0.5 m more (inf: no stop; a plan that starts
+        slowly from rest and then drives on is no stop)."""
         traj = np.asarray(trajectory, dtype=float)
-        slow = np.flatnonzero(traj[:, 2] < self.gains.stop_speed_m_s)
-        if not len(slow):
-            return math.inf
-        pts = np.vstack([[0.0, 0.0], traj[: slow[0] + 1, :2]])
-        return float(np.linalg.norm(np.diff(pts, axis=0), axis=1).sum())
+        pts = np.vstack([[0.0, 0.0], traj[:, :2]])
+        s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(pts, axis=0), axis=1))])[1:]
+        stays = (traj[:, 2] < self.gains.stop_speed_m_s) & (s[-1] - s < 0.5)
+        return float(s[np.argmax(stays)]) if stays.any() else math.inf
 
     def act(self, trajectory: np.ndarray, speed: float, yaw_rate: float = 0.0) -> np.ndarray:
-        target = self.target_speed(trajectory)
+        if self.gains.plan_origin_m:
+            trajectory = np.asarray(trajectory, dtype=float) + [0.0, self.gains.plan_origin_m, 0.0]
+        target = self.target_speed(trajectory, speed)
         if target < self.gains.stop_speed_m_s:
             target = 0.0
         steer = self.steer(trajectory, speed, yaw_rate)
