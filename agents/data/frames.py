@@ -9,6 +9,7 @@ stale frames). The cache is only an optimisation: delete it freely; a read-only 
 from __future__ import annotations
 
 import os
+import warnings
 from collections.abc import Callable
 from pathlib import Path
 
@@ -40,11 +41,13 @@ def cache_file(episode_file: str | os.PathLike, kind: str) -> Path:
     return path.parent.parent / ".cache" / kind / f"{path.stem}.{st.st_size}-{st.st_mtime_ns}.npy"
 
 
-def load_cached(path: Path, make: Callable[[], np.ndarray]) -> np.ndarray:
-    """The array cached at ``path``, or ``make()`` written there atomically (if the disk allows)."""
+def load_cached(path: Path, make: Callable[[], np.ndarray], mmap: bool = False) -> np.ndarray:
+    """The array cached at ``path``, or ``make()`` written there atomically (if the disk allows).
+    ``mmap``: return the cache file memory-mapped read-only, so the OS pages it in and out as memory
+    allows (a dataset larger than memory still trains)."""
     if path.is_file():
         try:
-            return np.load(path, allow_pickle=False)
+            return np.load(path, allow_pickle=False, mmap_mode="r" if mmap else None)
         except (OSError, ValueError):
             pass  # a damaged cache file: rebuild it
     value = make()
@@ -55,12 +58,19 @@ def load_cached(path: Path, make: Callable[[], np.ndarray]) -> np.ndarray:
             np.save(f, value)
         os.replace(tmp, path)
     except OSError:
-        pass  # a read-only dataset: no cache
-    return value
+        return value  # a read-only dataset: no cache
+    return np.load(path, allow_pickle=False, mmap_mode="r") if mmap else value
+
+
+def as_tensor(array: np.ndarray) -> torch.Tensor:
+    """A tensor over ``array`` without a copy; a read-only memory map stays read-only (indexing copies)."""
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", message="The given NumPy array is not writable")
+        return torch.from_numpy(array)
 
 
 def cached_model_frames(episode_file: str | os.PathLike, read_images: Callable[[], np.ndarray], height: int,
                         width: int) -> torch.Tensor:
-    """``to_model_frames(read_images(), height, width)``, through the episode's frame cache."""
+    """``to_model_frames(read_images(), height, width)``, through the episode's frame cache (memory-mapped)."""
     path = cache_file(episode_file, f"frames_{height}x{width}")
-    return torch.from_numpy(load_cached(path, lambda: to_model_frames(read_images(), height, width).numpy()))
+    return as_tensor(load_cached(path, lambda: to_model_frames(read_images(), height, width).numpy(), mmap=True))

@@ -61,6 +61,10 @@ class TrainConfig:
     """Trajectory labels: the expert's plan recorded at every step (`expert_plan`; every step is a
     sample, perturbed and DAgger steps included), or the future actually driven (the paper's; steps
     whose future overlaps a perturbation are left out). Episodes without plans fall back to the future."""
+    beta_nll: float = 0.0
+    """Models with uncertainty: weight each output's loss by sigma^(2 beta) held fixed (beta-NLL, Seitzer
+    et al. 2022; 0 = the paper's loss, 1 = the trajectory learns as under squared error while sigma
+    still learns its error). The plain loss lets a large sigma explain away the rare hard samples."""
     history_dropout: float = 0.0
     """Trajectory models: the share of training samples whose past motion is replaced by straight
     driving at the current speed (the copycat problem, Wen et al. 2020: a model fed its own past
@@ -91,6 +95,8 @@ class TrainConfig:
         self.data = tuple(self.data)
         if not self.data:
             raise ValueError("--data needs at least one dataset directory")
+        if not 0.0 <= self.beta_nll <= 1.0:
+            raise ValueError(f"--beta-nll must be in [0, 1], got {self.beta_nll}")
         if not 0.0 <= self.history_dropout <= 1.0:
             raise ValueError(f"--history-dropout must be in [0, 1], got {self.history_dropout}")
         if self.freeze_trunk and not self.init_encoder:

@@ -26,7 +26,7 @@ from agents.data.batching import (
     make_clips,
     pack_batches,
 )
-from agents.data.frames import cache_file, load_cached
+from agents.data.frames import as_tensor, cache_file, load_cached
 from agents.data.offline import EpisodeData, OfflineData
 from agents.data.stats import format_counts, image_channel_stats, moment_stats, sample_counts
 from agents.data.splits import SPLITS
@@ -159,7 +159,7 @@ class TrajectoryTask:
         for ep in data.episodes:
             if ep.frames is not None:
                 path = cache_file(data.episode_file(ep.index), f"pooled_{key}")
-                ep.pooled = torch.from_numpy(load_cached(path, lambda: features(ep)))
+                ep.pooled = as_tensor(load_cached(path, lambda: features(ep), mmap=True))
                 ep.frames = None  # the trunk is fixed: the pixels are not needed any more
                 frames += len(ep.pooled)
         enc.train(was)
@@ -197,7 +197,7 @@ class TrajectoryTask:
 
     def loss(self, model: nn.Module, batch) -> torch.Tensor:
         out = self.forward(model, batch)
-        return trajectory_loss(out.trajectory, out.log_var, batch.target)
+        return trajectory_loss(out.trajectory, out.log_var, batch.target, self.cfg.beta_nll)
 
 
 class FrameTask:
