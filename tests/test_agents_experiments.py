@@ -12,7 +12,9 @@ def test_bench_training_prints_the_speedup_line(capsys):
 
     run(BenchConfig(input_height=32, input_width=48, width_mult=0.25, rounds=1, batch_size=12, clip_len=6))
     lines = capsys.readouterr().out.strip().splitlines()
-    assert re.fullmatch(r"shared-frame speedup: \d+\.\d\dx", lines[-1])
+    assert re.fullmatch(r"shared-frame speedup: \d+\.\d\dx", lines[-3])
+    for mode, line in zip(("shared\\+fast-cpu", "frozen-trunk"), lines[-2:]):
+        assert re.fullmatch(rf"{mode} vs shared-frame fp32: \d+\.\d\dx", line), line
     frames = {m.group(1): float(m.group(2)) for m in
               (re.search(r"(shared-frame|per-window):.* (\d+\.\d+) CNN frames per sample", line) for line in lines) if m}
     assert frames["per-window"] == 12.0 and frames["shared-frame"] < 4.0
