@@ -62,6 +62,7 @@ _REGISTRY: dict[str, AgentFactory] = {
     "cilrs": "agents.closed_loop:ControlAgent",  # CILRS / CILRS++ checkpoints: end-to-end control
     "cilrs_pp": "agents.closed_loop:cilrs_pp_agent",  # the same, defaulting to the released CILRS++
     "expert_plan": "agents.closed_loop:ExpertPlanAgent",  # the expert's plan through the tracker (its check)
+    "sb3": "vtg_gym.sb3_agent:SB3Agent",  # any saved Stable-Baselines3 model or SB3/imitation policy
 }
 
 

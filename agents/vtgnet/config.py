@@ -22,11 +22,17 @@ class VTGNetConfig(FrameEncoderConfig):
     """Hidden widths of the attention FC layers (then a 12-way softmax)."""
     head_hidden: int = 128
     """Hidden width of the trajectory and log-variance heads (each FC-BN-ReLU-FC to 22x3)."""
+    attention_gain: float = 1.0
+    """Factor on the attention weights where they scale the image features (1: the paper's, whose
+    softmax over 12 steps shrinks every image feature to about 1/12 of its size beside the motion
+    features; 12: uniform attention leaves the image features as they are)."""
 
     def __post_init__(self) -> None:
         super().__post_init__()
         for name in ("motion_dim", "lstm_hidden", "lstm_layers", "head_hidden"):
             if getattr(self, name) < 1:
                 raise ValueError(f"{name} must be positive, got {getattr(self, name)}")
+        if self.attention_gain <= 0:
+            raise ValueError(f"attention_gain must be positive, got {self.attention_gain}")
         if any(w < 1 for w in self.attention_widths):
             raise ValueError(f"attention_widths must be positive, got {self.attention_widths}")

@@ -4,7 +4,8 @@ features f_i [B,12,512] and standardised motions m [B,12,3]:
 
 1. balance module F_b: m -> f_m [B,12,128]
 2. attention: FC 12*640 -> 1024 -> 512 -> 128 -> 12 (BN + ReLU between, BN + softmax last): a [B,12]
-3. the attention scales the image features only: LSTM input <a_k f_i^k, f_m^k> [B,12,640]
+3. the attention scales the image features only: LSTM input <g a_k f_i^k, f_m^k> [B,12,640], with
+   the gain g = ``attention_gain`` (1 in the paper)
 4. 3-layer LSTM (256) -> outputs h [B,12,256]
 5. trajectory head (FC 256-128-66) reads the last output h_12;
    log-variance head (same shape) reads the attention-weighted sum sum_k a_k h_k.
@@ -30,6 +31,7 @@ class VTGNetGenerator(nn.Module):
     def __init__(self, cfg: VTGNetConfig, variant: Variant):
         super().__init__()
         self.variant = variant
+        self.attention_gain = cfg.attention_gain
         fi, fm, hid = cfg.feature_dim, cfg.motion_dim, cfg.lstm_hidden
         out = FUTURE_POINTS * VALUES
         self.balance = balance_module(fm)
@@ -56,7 +58,7 @@ class VTGNetGenerator(nn.Module):
         attention = None
         if self.attention is not None:
             attention = self.attention(torch.cat([image_features, motion_features], dim=2).reshape(b, -1))
-            image_features = attention.unsqueeze(2) * image_features
+            image_features = (self.attention_gain * attention).unsqueeze(2) * image_features
         if self.variant.separate_lstms:
             h_img, _ = self.lstm_image(image_features)
             h_mot, _ = self.lstm_motion(motion_features)

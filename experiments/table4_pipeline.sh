@@ -1,0 +1,90 @@
+#!/usr/bin/env bash
+# Regenerates Table IV from nothing: collect -> train -> DAgger -> train -> release -> benchmark.
+#
+#   experiments/table4_pipeline.sh            # every stage, in order (each skipped once done)
+#   experiments/table4_pipeline.sh fp_a cilrs # only these stages (two can run side by side, one per core)
+#
+# Data, models and logs go to $RUNS (default ~/vtg_runs), outside the work tree. Every stage is
+# resumable: rerun the same command after an interruption (collect --resume, train --resume). A
+# finished stage leaves $RUNS/done/STAGE, and its wall time is appended to $RUNS/times.txt.
+# THREADS (default 1) is each training stage's torch threads; WORKERS (default 2) each collection's.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+PY=${PY:-.venv/bin/python}
+RUNS=${RUNS:-$HOME/vtg_runs}
+THREADS=${THREADS:-1}
+WORKERS=${WORKERS:-2}
+D=$RUNS/data
+M=$RUNS/models
+mkdir -p "$D" "$M" "$RUNS/done"
+
+# The released input size: 64x144 frames (resized from the 88x200 camera), MobileNet-V2 width 0.5.
+SIZE=(--input-height 64 --input-width 144 --width-mult 0.5)
+FRAME=(--batch-size 64 --lr 3e-4 --patience 2 --threads "$THREADS")
+
+collect() {  # collect OUT ARGS...: a collection, resumed if OUT exists
+    local out=$1; shift
+    local resume=(); [ -d "$out" ] && resume=(--resume)
+    $PY -m vtg_gym.collect --out "$out" --workers "$WORKERS" --quiet "${resume[@]}" "$@"
+}
+
+train() {  # train OUT ARGS...: a training run, resumed from OUT/last.pt if there is one
+    local out=$1; shift
+    local resume=(); [ -f "$out/last.pt" ] && resume=(--resume)
+    $PY -m agents.train --out "$out" --no-progress "${resume[@]}" "$@"
+}
+
+stage_expert_a() {  # 200 expert episodes, AddNoise every 6 s (the paper's setting), 5 weathers
+    collect "$D/expert_a" --episodes-per-weather 40 --seed 1
+}
+stage_expert_noisy() {  # 150 more, perturbed every 2.5 s: more recoveries, more states off the lane centre
+    collect "$D/expert_noisy" --episodes-per-weather 30 --seed 2 --noise-period 2.5
+}
+stage_fp_a() {  # the frame planner on the expert's data: it trains the frame encoder every model starts from
+    train "$M/fp_a" --model frame_planner --data "$D/expert_a" "${SIZE[@]}" "${FRAME[@]}" --epochs 1
+}
+stage_dagger_1() {  # DAgger: fp_a drives, the expert labels (and takes over beyond 1 m off the lane centre)
+    collect "$D/dagger_1" --episodes-per-weather 12 --seed 11 --agent vtgnet \
+        --agent-kwargs "{\"checkpoint\": \"$M/fp_a/best.pt\"}" --takeover-offset 1.0
+}
+stage_fp_b() {  # the frame planner again, from fp_a's encoder, on everything
+    train "$M/fp_b" --model frame_planner --data "$D/expert_a" "$D/expert_noisy" "$D/dagger_1" \
+        --init-encoder "$M/fp_a/best.pt" "${SIZE[@]}" "${FRAME[@]}" --epochs 2
+}
+stage_vtgnet() {  # VTGNet: fp_b's frame encoder, trunk frozen; the generators train on every step's plan
+    train "$M/vtgnet" --model vtgnet --data "$D/expert_a" "$D/expert_noisy" "$D/dagger_1" \
+        --init-encoder "$M/fp_b/best.pt" --freeze-trunk "${SIZE[@]}" --batch-size 64 --lr 3e-4 \
+        --threads "$THREADS" --epochs 4 --patience 2 --zero-init-heads --history-dropout 0.5 --attention-gain 12
+}
+stage_cilrs() {  # CILRS: the noise-free steps of the expert's data only (the paper's CILRS)
+    train "$M/cilrs" --model cilrs --data "$D/expert_a" "$D/expert_noisy" --init-encoder "$M/fp_b/best.pt" \
+        "${SIZE[@]}" "${FRAME[@]}" --epochs 1
+}
+stage_cilrs_pp() {  # CILRS++: every step, perturbed and recovering ones too, with the expert's un-noised labels
+    train "$M/cilrs_pp" --model cilrs_pp --data "$D/expert_a" "$D/expert_noisy" --init-encoder "$M/fp_b/best.pt" \
+        "${SIZE[@]}" "${FRAME[@]}" --epochs 1
+}
+stage_release() {  # half-precision, weights-only copies into agents/checkpoints/
+    for name in vtgnet cilrs cilrs_pp; do
+        $PY -m agents.release "$M/$name/best.pt" "agents/checkpoints/$name.pt"
+    done
+}
+stage_table4() {  # the grid: 60 episodes per task per agent, experiments/results/table4/
+    $PY -m experiments.table4 --agents expert vtgnet cilrs_pp cilrs --episodes-per-task 60 --workers "$WORKERS"
+}
+
+STAGES=(expert_a expert_noisy fp_a dagger_1 fp_b vtgnet cilrs cilrs_pp release table4)
+[ $# -gt 0 ] && STAGES=("$@")
+for s in "${STAGES[@]}"; do
+    declare -F "stage_$s" > /dev/null || { echo "unknown stage $s; stages: expert_a expert_noisy fp_a dagger_1 fp_b vtgnet cilrs cilrs_pp release table4" >&2; exit 2; }
+done
+for s in "${STAGES[@]}"; do
+    if [ -f "$RUNS/done/$s" ]; then echo "== $s: done before (rm $RUNS/done/$s to redo)"; continue; fi
+    echo "== $s: $(date -u +%FT%TZ)"
+    t0=$(date +%s)
+    "stage_$s"
+    t=$(( $(date +%s) - t0 ))
+    echo "$s $t s ($(hostname), $(date -u +%F))" >> "$RUNS/times.txt"
+    touch "$RUNS/done/$s"
+    echo "== $s: done in $t s"
+done
