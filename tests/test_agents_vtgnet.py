@@ -222,3 +222,24 @@ def test_config_validation():
         VTGNetConfig(width_mult=-1)
     with pytest.raises(ValueError, match="input size"):
         VTGNetConfig(input_height=8)
+
+
+def test_attention_gain_scales_only_the_lstm_image_input():
+    torch.manual_seed(0)
+    cfg = tiny_vtgnet_config()
+    model = VTGNet(cfg).eval()
+    gen = model.branches[0].generator
+    assert gen.attention_gain == 1.0  # the paper's
+    seen = []
+    gen.lstm.register_forward_hook(lambda m, args, out: seen.append(args[0].detach().clone()))
+    images, motions = _inputs(2)
+    command = torch.zeros(2, dtype=torch.long)
+    _, _, att1 = model(images, motions, command)
+    gen.attention_gain = 12.0
+    _, _, att12 = model(images, motions, command)
+    fi = cfg.feature_dim
+    assert torch.allclose(att1, att12)  # the weights themselves are unchanged
+    torch.testing.assert_close(seen[1][..., :fi], 12.0 * seen[0][..., :fi])
+    torch.testing.assert_close(seen[1][..., fi:], seen[0][..., fi:])  # motion features untouched
+    with pytest.raises(ValueError, match="attention_gain"):
+        VTGNetConfig(attention_gain=0.0)
