@@ -21,6 +21,18 @@ def test_checkers_pass_for_every_registered_id(env_id):
         env.close()
 
 
+@pytest.mark.parametrize("observation", ["state", "camera+state"])
+def test_checkers_pass_for_every_observation_type(observation):
+    from stable_baselines3.common.env_checker import check_env as sb3_check_env
+
+    env = gym.make("vtg_gym/Drive-v0", observation=observation, traffic="dynamic", camera={"height": 36, "width": 48})
+    try:
+        gym_check_env(env.unwrapped, skip_render_check=True)
+        sb3_check_env(env.unwrapped, warn=False)
+    finally:
+        env.close()
+
+
 @pytest.fixture(scope="module")
 def env():
     e = gym.make("vtg_gym/Drive-v0", render_mode="rgb_array")

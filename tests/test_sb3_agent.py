@@ -89,3 +89,17 @@ def test_benchmark_cli_runs_an_sb3_model(ppo, tmp_path):
     results = json.loads((out / "results.json").read_text())
     cell = results["TrainingConditions-Empty"]
     assert cell["episodes"] == 1 and cell["success_rate"] == 0.0  # 8 steps of PPO do not drive
+
+
+def test_state_observation_model_in_the_benchmark(tmp_path):
+    env = gym.make("vtg_gym/Drive-v0", observation="state")
+    model = PPO("MlpPolicy", env, n_steps=8, batch_size=8, n_epochs=1, seed=0, device="cpu")
+    model.save(tmp_path / "ppo_state")
+    env.close()
+    agent = SB3Agent(str(tmp_path / "ppo_state.zip"))
+    assert agent.env_options == {"observation": "state"} and not agent.needs_camera
+    out = tmp_path / "bench"
+    assert main(["--agent", "sb3", "--agent-kwargs", json.dumps({"path": str(tmp_path / "ppo_state.zip")}),
+                 "--tasks", "NewVehicle-Empty", "--episodes-per-task", "1", "--workers", "1", "--route-length", "60",
+                 "80", "--out", str(out), "--quiet"]) == 0
+    assert json.loads((out / "results.json").read_text())["NewVehicle-Empty"]["episodes"] == 1

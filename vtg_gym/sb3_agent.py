@@ -178,6 +178,12 @@ class SB3Agent:
         self.action_space = self.policy.action_space
         key = _image_key(self.observation_space)
         self.needs_camera = key is not None
+        space = self.observation_space
+        if "observation" not in self.env_options:
+            if isinstance(space, gym.spaces.Box) and len(space.shape) == 1:
+                self.env_options["observation"] = "state"
+            elif isinstance(space, gym.spaces.Dict) and "state" in space.spaces:
+                self.env_options["observation"] = "camera+state"
         if key is not None and "camera" not in self.env_options:
             shape = self.observation_space[key].shape
             h, w = (shape[1], shape[2]) if shape[0] == 3 else (shape[0], shape[1])

@@ -15,6 +15,10 @@ from vtg_gym.vehicles.spec import VEHICLES
 from vtg_gym.weather.presets import WEATHERS
 
 
+#: The observation types (``DriveConfig.observation``).
+OBSERVATIONS = ("camera", "state", "camera+state")
+
+
 @dataclass(frozen=True)
 class RewardConfig:
     """Dense reward per control step (see ``vtg_gym.envs.reward``).
@@ -57,6 +61,9 @@ class DriveConfig:
         route_length / time_limit_speed + time_limit_extra [km/h, s].
     off_route_m: the episode ends (``off_route``) beyond this distance from the route [m]; 0 disables.
     scenery_seed: seed of the town's buildings and props (the town stays the same across episodes).
+    observation: what the agent observes: ``camera`` (the Dict of image, speed, command, odometry),
+        ``state`` (a Box of kinematic features for privileged RL, ``vtg_gym.envs.state_obs``; nothing is
+        rendered) or ``camera+state`` (the camera Dict plus a ``state`` key).
     camera_enabled: render the front camera. False skips rendering and the ``image`` observation is
         all zeros: only for privileged agents (the expert) that do not look at it, to save time.
     reward: reward weights.
@@ -78,6 +85,7 @@ class DriveConfig:
     time_limit_extra_s: float = 20.0
     off_route_m: float = 15.0
     scenery_seed: int = 0
+    observation: str = "camera"
     camera_enabled: bool = True
     reward: RewardConfig = field(default_factory=RewardConfig)
 
@@ -85,6 +93,7 @@ class DriveConfig:
         choice(self.town, available_towns(), "town")
         choice(self.vehicle, VEHICLES, "vehicle")
         choice(self.traffic, TRAFFIC_KINDS, "traffic")
+        choice(self.observation, OBSERVATIONS, "observation")
         if not 0.0 <= self.traffic_density <= 1.0:
             raise ValueError(f"traffic_density must be within 0..1, got {self.traffic_density}")
         for w in self.weathers:

@@ -18,6 +18,13 @@ anything, in time.
 The history of past frames and motions (12 frames for VTGNet) is the agent's business: see
 ``vtg_gym.wrappers.History``.
 
+With ``observation="state"`` the observation is instead a ``Box(-10, 10, (18,), float32)`` of
+kinematic features for privileged RL (nothing is rendered): speed, lane offset and heading error, the
+route's relative heading and lateral position 5, 10, 20 and 30 m ahead, the command one-hot, and gap
+and closing speed to the nearest vehicle and pedestrian in the ego's corridor, each divided by a
+documented scale (``vtg_gym.envs.state_obs.STATE_FEATURES``; the README's table). With
+``observation="camera+state"`` the camera Dict gains that vector as ``state``.
+
 **Action**: Box([-1, 0, 0], [1, 1, 1], float32): steer (-1 full right .. +1 full left, scaled by the
 vehicle's maximum steering angle), throttle and brake (CARLA's convention). A NaN, inf or wrongly
 shaped action raises ValueError. An out-of-range action is clipped to the box; ``info["action_clipped"]``
@@ -58,6 +65,7 @@ from gymnasium import spaces
 
 from vtg_gym.envs.config import DriveConfig
 from vtg_gym.envs.reward import step_reward
+from vtg_gym.envs.state_obs import STATE_BOUND, STATE_SIZE, state_vector
 from vtg_gym.geometry import wrap_angle
 from vtg_gym.render.ground import GroundCaster, ground_map
 from vtg_gym.routing.command import Command
@@ -110,13 +118,19 @@ class DriveEnv(gym.Env):
         self.world = World(self.town, self.vehicle_spec, cfg.camera, cfg.physics_hz, cfg.traffic, cfg.traffic_density)
         self.planner = RoutePlanner(self.town.graph, cfg.command_distance_m)
         h, w = cfg.camera.height, cfg.camera.width
-        self.observation_space = spaces.Dict({
+        self._camera_space = spaces.Dict({
             "image": spaces.Box(0, 255, (h, w, 3), np.uint8),
             "speed": spaces.Box(-20.0, 80.0, (1,), np.float32),
             "command": spaces.Discrete(3),
             "odometry": spaces.Box(np.array([-5000, -5000, -np.pi], np.float32),
                                    np.array([5000, 5000, np.pi], np.float32), (3,), np.float32),
         })
+        state_space = spaces.Box(-STATE_BOUND, STATE_BOUND, (STATE_SIZE,), np.float32)
+        self.observation_space = {
+            "camera": self._camera_space,
+            "state": state_space,
+            "camera+state": spaces.Dict({**self._camera_space.spaces, "state": state_space}),
+        }[cfg.observation]
         self.action_space = spaces.Box(ACTION_LOW, ACTION_HIGH, (3,), np.float32)
         self._chase: Camera | None = None
         self._warned_clip = False
@@ -149,7 +163,7 @@ class DriveEnv(gym.Env):
         state = self.world.ego_state()
         proj = self.route.project(state.position[:2], state.yaw, s_hint=0.0)
         self._s = proj.s
-        obs = self._observe(state, proj.index)
+        obs = self._observe(state, proj)
         info = self._info(state, proj, CollisionClass.NONE, np.zeros(3, np.float32), False, None)
         return obs, info
 
@@ -179,7 +193,7 @@ class DriveEnv(gym.Env):
             outcome = "timeout"
         reward = step_reward(cfg.reward, progress, proj.lateral, proj.heading_error, state.speed,
                              cfg.target_speed_m_s, outcome)
-        obs = self._observe(state, proj.index)
+        obs = self._observe(state, proj)
         info = self._info(state, proj, contact.kind, act, clipped, outcome)
         return obs, reward, terminated, truncated, info
 
@@ -201,7 +215,21 @@ class DriveEnv(gym.Env):
         return clipped.astype(np.float32), was_clipped
 
     # -- observation and info --------------------------------------------------------------------
-    def _observe(self, state, route_index: int) -> dict[str, Any]:
+    def _observe(self, state, proj) -> Any:
+        kind = self.config.observation
+        vector = None
+        if kind != "camera":
+            obstacles = self.world.traffic.obstacles()
+            vector = state_vector(self.route, proj.s, proj.lateral, proj.heading_error,
+                                  int(self.route.command[proj.index]), state, self.vehicle_spec, obstacles)
+            if kind == "state":
+                return vector
+        obs = self._camera_obs(state, proj.index)
+        if vector is not None:
+            obs["state"] = vector
+        return obs
+
+    def _camera_obs(self, state, route_index: int) -> dict[str, Any]:
         if self.config.camera_enabled:
             image = self.world.render(self.weather)
         else:
@@ -218,7 +246,7 @@ class DriveEnv(gym.Env):
             "image": image,
             "speed": np.array([np.clip(state.speed, -20.0, 80.0)], dtype=np.float32),
             "command": int(self.route.command[route_index]),
-            "odometry": np.clip(odo, self.observation_space["odometry"].low, self.observation_space["odometry"].high),
+            "odometry": np.clip(odo, self._camera_space["odometry"].low, self._camera_space["odometry"].high),
         }
 
     def _info(self, state, proj, collision: CollisionClass, action: np.ndarray, clipped: bool,

@@ -1,0 +1,94 @@
+"""``observation="state"``: the documented kinematic vector, on scripted drives."""
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import vtg_gym  # noqa: F401
+from test_expert import ScriptedTraffic, straight_start  # noqa: F401  (registers scripted_test traffic)
+from vtg_gym.envs.state_obs import CORRIDOR_RANGE_M, STATE_FEATURES, STATE_SIZE
+from vtg_gym.world.collision import CollisionClass
+
+F = {f.name: i for i, f in enumerate(STATE_FEATURES)}
+
+
+@pytest.fixture(scope="module")
+def env():
+    e = gym.make("vtg_gym/Drive-v0", observation="state", traffic="scripted_test", route_length_m=(130.0, 300.0))
+    yield e
+    e.close()
+
+
+def _place(env, kind, size, s_m, lateral_m, speed=0.0):
+    route = env.unwrapped.route
+    i = route.index_at(s_m)
+    yaw = float(route.yaw[i])
+    n = np.array([-np.sin(yaw), np.cos(yaw)])
+    t = np.array([np.cos(yaw), np.sin(yaw)])
+    env.unwrapped.world.traffic.configure(kind, size, route.xy[i] + lateral_m * n, yaw, speed * t)
+
+
+def test_size_and_space(env):
+    assert STATE_SIZE == 18 == env.observation_space.shape[0]
+    obs, _ = env.reset(seed=0)
+    assert obs.dtype == np.float32 and env.observation_space.contains(obs)
+    assert obs[F["command_left"]] + obs[F["command_right"]] + obs[F["command_straight"]] == 1.0
+
+
+def test_gap_and_closing_speed_to_a_placed_vehicle(env):
+    seed = straight_start(env.unwrapped)
+    env.reset(seed=seed)
+    spec = env.unwrapped.vehicle_spec
+    _place(env, CollisionClass.VEHICLE, (4.5, 1.8), 40.0, 0.0)
+    obs = env.step(np.zeros(3, np.float32))[0]
+    s_ego = env.unwrapped._s
+    expected = 40.0 - 2.25 - spec.length_m / 2 - s_ego
+    assert obs[F["vehicle_gap"]] * CORRIDOR_RANGE_M == pytest.approx(expected, abs=0.6)
+    assert obs[F["pedestrian_gap"]] == 1.0 and obs[F["pedestrian_closing_speed"]] == 0.0
+    for _ in range(30):  # drive towards it: the gap shrinks, the closing speed is the ego's speed
+        obs, _, _, _, info = env.step(np.array([0.0, 0.6, 0.0], np.float32))
+    assert obs[F["vehicle_gap"]] * CORRIDOR_RANGE_M < expected - 2.0
+    assert obs[F["vehicle_closing_speed"]] * 10.0 == pytest.approx(info["speed"], abs=0.3)
+    # the same car one lane over (3.5 m left) is not in the corridor
+    _place(env, CollisionClass.VEHICLE, (4.5, 1.8), 40.0, 3.5)
+    obs = env.step(np.zeros(3, np.float32))[0]
+    assert obs[F["vehicle_gap"]] == 1.0 and obs[F["vehicle_closing_speed"]] == 0.0
+
+
+def test_pedestrian_walking_towards_the_ego_closes_faster(env):
+    seed = straight_start(env.unwrapped)
+    env.reset(seed=seed)
+    _place(env, CollisionClass.PEDESTRIAN, (0.5, 0.5), 30.0, 0.0, speed=-1.5)
+    obs = env.step(np.zeros(3, np.float32))[0]
+    assert obs[F["pedestrian_closing_speed"]] * 10.0 == pytest.approx(1.5, abs=0.1)
+    assert obs[F["vehicle_gap"]] == 1.0
+
+
+def test_lane_offset_and_route_geometry_signs(env):
+    seed = straight_start(env.unwrapped)
+    env.reset(seed=seed)
+    _place(env, CollisionClass.VEHICLE, (0.5, 0.5), 120.0, 6.0)  # out of the way
+    for _ in range(40):  # a gentle left swerve: left of the centre line, route to the ego's right
+        obs, _, _, _, info = env.step(np.array([0.15, 0.5, 0.0], np.float32))
+    assert info["lane_offset_m"] > 0.3
+    assert obs[F["lane_offset"]] == pytest.approx(info["lane_offset_m"] / 2.0, abs=1e-5)
+    assert obs[F["heading_error"]] == pytest.approx(info["heading_error_rad"] / np.pi, abs=1e-5)
+    assert obs[F["heading_error"]] > 0 and obs[F["route_heading_5m"]] < 0 and obs[F["route_y_10m"]] < 0
+    assert obs[F["speed"]] * 40 / 3.6 == pytest.approx(info["speed"], abs=1e-4)
+
+
+def test_camera_plus_state_holds_the_same_vector():
+    a = gym.make("vtg_gym/Drive-v0", observation="state")
+    b = gym.make("vtg_gym/Drive-v0", observation="camera+state", camera={"height": 16, "width": 24})
+    try:
+        oa, _ = a.reset(seed=2)
+        ob, _ = b.reset(seed=2)
+        assert set(ob) == {"image", "speed", "command", "odometry", "state"} and b.observation_space.contains(ob)
+        np.testing.assert_array_equal(oa, ob["state"])
+        act = np.array([0.1, 0.5, 0.0], np.float32)
+        np.testing.assert_array_equal(a.step(act)[0], b.step(act)[0]["state"])
+    finally:
+        a.close()
+        b.close()
+    with pytest.raises(ValueError, match=r"unknown observation 'lidar'; valid choices are \['camera', 'state'"):
+        gym.make("vtg_gym/Drive-v0", observation="lidar")
