@@ -102,3 +102,33 @@ def test_weights_that_do_not_fit(tmp_path):
     torch.save(doc, path)
     with pytest.raises(CheckpointError, match="do not fit model 'm2'"):
         load_model(path)
+
+
+class _WritesMarker:
+    """A pickle payload: unpickling it calls ``pathlib.Path.touch(marker)``, i.e. runs code."""
+
+    def __init__(self, marker):
+        self.marker = marker
+
+    def __reduce__(self):
+        import pathlib
+
+        return pathlib.Path.touch, (pathlib.Path(self.marker),)
+
+
+def test_a_checkpoint_whose_pickle_runs_code_is_refused_and_the_code_does_not_run(tmp_path, capsys):
+    marker = tmp_path / "code_ran"
+    evil = tmp_path / "evil.pt"
+    torch.save({"format": "vtg_gym.agents.checkpoint", "payload": _WritesMarker(marker)}, evil)
+    torch.load(evil, weights_only=False)  # the payload is real: an unsafe load runs it
+    assert marker.exists()
+    marker.unlink()
+    with pytest.raises(CheckpointError, match="weights_only"):
+        load_model(evil)
+    assert not marker.exists()
+    from vtg_gym.benchmark.cli import main
+
+    assert main(["--agent", "vtgnet", "--agent-kwargs", f'{{"checkpoint": "{evil}"}}', "--out",
+                 str(tmp_path / "bench"), "--quiet"]) == 2
+    assert "weights_only" in capsys.readouterr().err
+    assert not marker.exists()
