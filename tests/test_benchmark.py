@@ -140,12 +140,8 @@ def test_cli_errors_and_help(tmp_path, capsys):
 
 
 def test_dynamic_task_with_workers(tmp_path):
-    from vtg_gym.collect.envs import available_traffic
-
-    if "dynamic" not in available_traffic():
-        pytest.skip("dynamic traffic (vtg_gym.traffic.dynamic) is not registered yet")
     cfg = BenchmarkConfig(agent="expert", tasks=("TrainingConditions-Dynamic",), episodes_per_task=2,
                           route_length_m=SHORT)
     run = run_benchmark(tmp_path, cfg, workers=2, progress=False)
     assert run["results"]["TrainingConditions-Dynamic"]["episodes"] == 2
-    assert run["results"]["TrainingConditions-Dynamic"]["success_rate"] >= 0.5
+    assert run["results"]["TrainingConditions-Dynamic"]["success_rate"] == 1.0  # the README: 100% on the grid

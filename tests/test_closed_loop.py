@@ -12,7 +12,7 @@ from agents.closed_loop import TrajectoryTracker
 from agents.closed_loop.tracker import TRAJECTORY_DT_S
 from agents.registry import get as get_model
 from agents.train.checkpoint import save_checkpoint
-from tests.agents_helpers import scratch_dir, tiny_config
+from agents_helpers import scratch_dir, tiny_config
 from vtg_gym.agent import make_agent
 from vtg_gym.vehicles.spec import VEHICLES
 

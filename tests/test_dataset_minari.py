@@ -6,7 +6,7 @@ import pytest
 from vtg_gym.dataset import create, load, write_episode
 from vtg_gym.dataset.minari_export import export_to_minari, main
 
-minari = pytest.importorskip("minari")
+import minari  # noqa: E402  (the minari extra is part of .[all])
 from test_dataset_store import synthetic_steps  # noqa: E402
 
 

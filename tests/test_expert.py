@@ -211,16 +211,12 @@ def test_expert_config_and_reset_errors():
 
 
 def test_expert_in_dynamic_traffic():
-    from vtg_gym.collect.envs import available_traffic
-
-    if "dynamic" not in available_traffic():
-        pytest.skip("dynamic traffic (vtg_gym.traffic.dynamic) is not registered yet")
     env = AddNoise(gym.make("vtg_gym/Drive-v0", traffic="dynamic", camera_enabled=False, route_length_m=SHORT),
                    period_s=5.0)
     agent = ExpertAgent()
     try:
         outcomes = [drive(env, agent, seed)[-1] for seed in range(4)]
-        assert [o["outcome"] for o in outcomes].count("success") >= 3, outcomes
+        assert [o["outcome"] for o in outcomes] == ["success"] * 4, outcomes  # the README: 100% on the grid
     finally:
         env.close()
 

@@ -2,11 +2,8 @@
 
 import gymnasium as gym
 import numpy as np
-import pytest
 
 import vtg_gym  # noqa: F401
-
-pytest.importorskip("stable_baselines3")
 
 
 def test_expert_policy_drives_a_dummy_vec_env():

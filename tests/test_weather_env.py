@@ -21,13 +21,10 @@ SUNSETS = ("clear_sunset", "rainy_sunset")
 
 
 def traffic_kind(name: str) -> str:
-    """``name`` if that traffic kind exists, else skip (``dynamic`` registers itself on import)."""
-    try:
-        importlib.import_module(f"vtg_gym.traffic.{name}")
-    except ModuleNotFoundError:
-        pass
+    """``name``, a registered traffic kind (``dynamic`` registers itself on import)."""
     if name not in traffic_base.TRAFFIC_KINDS:
-        pytest.skip(f"traffic {name!r} is not available yet (TRAFFIC_KINDS: {sorted(traffic_base.TRAFFIC_KINDS)})")
+        importlib.import_module(f"vtg_gym.traffic.{name}")
+    assert name in traffic_base.TRAFFIC_KINDS, sorted(traffic_base.TRAFFIC_KINDS)
     return name
 
 
