@@ -145,3 +145,44 @@ def test_dynamic_task_with_workers(tmp_path):
     run = run_benchmark(tmp_path, cfg, workers=2, progress=False)
     assert run["results"]["TrainingConditions-Dynamic"]["episodes"] == 2
     assert run["results"]["TrainingConditions-Dynamic"]["success_rate"] == 1.0  # the README: 100% on the grid
+
+
+def test_ctrl_c_mid_run_then_resume_gives_every_episode_once_and_the_same_results(tmp_path):
+    import signal
+    import subprocess
+    import sys
+    import time
+    from pathlib import Path
+
+    repo = Path(__file__).resolve().parents[1]
+    args = ["--agent", "expert", "--tasks", "TrainingConditions-Empty", "NewVehicle-Empty", "--episodes-per-task",
+            "3", "--route-length", "60", "80", "--workers", "2", "--quiet"]
+
+    def start(out):
+        return subprocess.Popen([sys.executable, "-m", "vtg_gym.benchmark", "--out", str(out)] + args, cwd=repo,
+                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True)
+
+    out = tmp_path / "interrupted"
+    proc = start(out)
+    t0 = time.time()
+    while not list(out.glob("episodes/*/ep_*.json")):
+        assert proc.poll() is None, proc.communicate()
+        assert time.time() - t0 < 300, "no episode finished"
+        time.sleep(0.2)
+    proc.send_signal(signal.SIGINT)
+    proc.communicate(timeout=120)
+    done = sorted(p.name for p in out.glob("episodes/*/ep_*.json"))
+    assert proc.returncode != 0 and 1 <= len(done) < 6  # stopped part-way, finished episodes kept
+    proc = start(out)
+    stdout, err = proc.communicate(timeout=600)
+    assert proc.returncode == 0, err.decode()
+    files = sorted(out.glob("episodes/*/ep_*.json"))
+    assert len(files) == 6 and not list(out.glob("episodes/*/.*.tmp"))
+    full = tmp_path / "uninterrupted"
+    assert main(["--out", str(full)] + args) == 0
+    ours = json.loads((out / "results.json").read_text())
+    theirs = json.loads((full / "results.json").read_text())
+    assert ours == theirs
+    rows = lambda d: sorted((r["task"], r["seed"], r["outcome"], r["route_completion"])  # noqa: E731
+                            for r in csv.DictReader(open(d / "episodes.csv")))
+    assert rows(out) == rows(full) and len(rows(out)) == 6
