@@ -49,12 +49,12 @@ stage_dagger_1() {  # DAgger: fp_a drives, the expert labels (and takes over bey
 }
 stage_fp_b() {  # the frame planner again, from fp_a's encoder, on everything
     train "$M/fp_b" --model frame_planner --data "$D/expert_a" "$D/expert_noisy" "$D/dagger_1" \
-        --init-encoder "$M/fp_a/best.pt" "${SIZE[@]}" "${FRAME[@]}" --epochs 2
+        --init-encoder "$M/fp_a/best.pt" "${SIZE[@]}" "${FRAME[@]}" --epochs 1
 }
 stage_vtgnet() {  # VTGNet: fp_b's frame encoder, trunk frozen; the generators train on every step's plan
     train "$M/vtgnet" --model vtgnet --data "$D/expert_a" "$D/expert_noisy" "$D/dagger_1" \
         --init-encoder "$M/fp_b/best.pt" --freeze-trunk "${SIZE[@]}" --batch-size 64 --lr 3e-4 \
-        --threads "$THREADS" --epochs 4 --patience 2 --zero-init-heads --history-dropout 0.5 --attention-gain 12
+        --threads "$THREADS" --epochs 3 --patience 2 --zero-init-heads --history-dropout 0.5 --attention-gain 12
 }
 stage_cilrs() {  # CILRS: the noise-free steps of the expert's data only (the paper's CILRS)
     train "$M/cilrs" --model cilrs --data "$D/expert_a" "$D/expert_noisy" --init-encoder "$M/fp_b/best.pt" \
