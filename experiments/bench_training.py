@@ -86,11 +86,11 @@ def run(cfg: BenchConfig) -> float:
     frozen_data = OfflineData(data_path, (cfg.input_height, cfg.input_width), ratios=(1, 0, 0), seed=cfg.seed,
                               frame_splits=("train",))
     base = dict(model=cfg.model, data=data_path, out="unused", batch_size=cfg.batch_size, clip_len=cfg.clip_len,
-                sample_stride=cfg.sample_stride, seed=cfg.seed, fast_cpu=False)
+                sample_stride=cfg.sample_stride, seed=cfg.seed, fast_cpu="off")
     modes = {
         "shared-frame": TrajectoryTask(TrainConfig(**base), spec.samples),
         "per-window": TrajectoryTask(TrainConfig(**base, shared_frames=False), spec.samples),
-        "shared+fast-cpu": TrajectoryTask(TrainConfig(**{**base, "fast_cpu": True}), spec.samples),
+        "shared+fast-cpu": TrajectoryTask(TrainConfig(**{**base, "fast_cpu": "on"}), spec.samples),
         "frozen-trunk": TrajectoryTask(TrainConfig(**base, init_encoder="(the bench's shared trunk)",
                                                    freeze_trunk=True), spec.samples),
     }
@@ -118,7 +118,7 @@ def run(cfg: BenchConfig) -> float:
     def step(task, item) -> tuple[int, int]:
         frozen = task.cfg.freeze_trunk
         for enc in encoders:
-            enc.set_fast_cpu(task.cfg.fast_cpu)
+            enc.set_fast_cpu(task.cfg.use_fast_cpu)
             enc.trunk.requires_grad_(not frozen)
         task.train_mode(model)
         batch = task.batch(frozen_data if frozen else data, item)

@@ -8,6 +8,8 @@
 # resumable: rerun the same command after an interruption (collect --resume, train --resume). A
 # finished stage leaves $RUNS/done/STAGE, and its wall time is appended to $RUNS/times.txt.
 # THREADS (default 1) is each training stage's torch threads; WORKERS (default 2) each collection's.
+# Training lengths (--max-steps) are sized for a 2-core CPU session (a frame-planner step of 64 frames
+# at 64x144 takes about 1 s on one AVX2 core); more steps are better where there is time.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 PY=${PY:-.venv/bin/python}
@@ -41,28 +43,28 @@ stage_expert_noisy() {  # 150 more, perturbed every 2.5 s: more recoveries, more
     collect "$D/expert_noisy" --episodes-per-weather 30 --seed 2 --noise-period 2.5
 }
 stage_fp_a() {  # the frame planner on the expert's data: it trains the frame encoder every model starts from
-    train "$M/fp_a" --model frame_planner --data "$D/expert_a" "${SIZE[@]}" "${FRAME[@]}" --epochs 1
+    train "$M/fp_a" --model frame_planner --data "$D/expert_a" "${SIZE[@]}" "${FRAME[@]}" --max-steps 1400
 }
 stage_dagger_1() {  # DAgger: fp_a drives, the expert labels (and takes over beyond 1 m off the lane centre)
-    collect "$D/dagger_1" --episodes-per-weather 12 --seed 11 --agent vtgnet \
+    collect "$D/dagger_1" --episodes-per-weather 8 --seed 11 --agent vtgnet \
         --agent-kwargs "{\"checkpoint\": \"$M/fp_a/best.pt\"}" --takeover-offset 1.0
 }
 stage_fp_b() {  # the frame planner again, from fp_a's encoder, on everything
     train "$M/fp_b" --model frame_planner --data "$D/expert_a" "$D/expert_noisy" "$D/dagger_1" \
-        --init-encoder "$M/fp_a/best.pt" "${SIZE[@]}" "${FRAME[@]}" --epochs 1
+        --init-encoder "$M/fp_a/best.pt" "${SIZE[@]}" "${FRAME[@]}" --max-steps 1400
 }
 stage_vtgnet() {  # VTGNet: fp_b's frame encoder, trunk frozen; the generators train on every step's plan
     train "$M/vtgnet" --model vtgnet --data "$D/expert_a" "$D/expert_noisy" "$D/dagger_1" \
         --init-encoder "$M/fp_b/best.pt" --freeze-trunk "${SIZE[@]}" --batch-size 64 --lr 3e-4 \
-        --threads "$THREADS" --epochs 3 --patience 2 --zero-init-heads --history-dropout 0.5 --attention-gain 12
+        --threads "$THREADS" --max-steps 3000 --patience 2 --zero-init-heads --history-dropout 0.5 --attention-gain 12
 }
-stage_cilrs() {  # CILRS: the noise-free steps of the expert's data only (the paper's CILRS)
-    train "$M/cilrs" --model cilrs --data "$D/expert_a" "$D/expert_noisy" --init-encoder "$M/fp_b/best.pt" \
-        "${SIZE[@]}" "${FRAME[@]}" --epochs 1
+stage_cilrs() {  # CILRS: the noise-free steps of the expert's data only (the paper's CILRS), from fp_a's encoder
+    train "$M/cilrs" --model cilrs --data "$D/expert_a" "$D/expert_noisy" --init-encoder "$M/fp_a/best.pt" \
+        "${SIZE[@]}" "${FRAME[@]}" --max-steps 1000
 }
 stage_cilrs_pp() {  # CILRS++: every step, perturbed and recovering ones too, with the expert's un-noised labels
-    train "$M/cilrs_pp" --model cilrs_pp --data "$D/expert_a" "$D/expert_noisy" --init-encoder "$M/fp_b/best.pt" \
-        "${SIZE[@]}" "${FRAME[@]}" --epochs 1
+    train "$M/cilrs_pp" --model cilrs_pp --data "$D/expert_a" "$D/expert_noisy" --init-encoder "$M/fp_a/best.pt" \
+        "${SIZE[@]}" "${FRAME[@]}" --max-steps 1000
 }
 stage_release() {  # half-precision, weights-only copies into agents/checkpoints/
     for name in vtgnet cilrs cilrs_pp; do

@@ -32,7 +32,7 @@ def test_outputs_and_command_heads():
 
 def _train(model, out, data, **kw):
     base = dict(model=model, data=data, out=str(out), epochs=3, batch_size=16, lr=3e-3, seed=0,
-                progress=False, fast_cpu=False)
+                progress=False, fast_cpu="off")
     return run_training(TrainConfig(**{**base, **kw}), tiny_config(model), log=lambda *_: None)
 
 

@@ -195,3 +195,17 @@ def test_vtgnet_learns_a_tiny_fixture():
     (loss0, err0), (loss1, err1) = _tiny_training("vtgnet", 300)
     assert loss1 < loss0 - 1.0, (loss0, loss1)
     assert err1 < 0.6 * err0, (err0, err1)
+
+
+def test_fast_cpu_auto_follows_native_bf16(monkeypatch):
+    from agents.train import config as train_config
+    from agents.train.config import TrainConfig
+
+    base = dict(model="vtgnet", data=("d",), out="o")
+    for native in (True, False):
+        monkeypatch.setattr(train_config, "native_bf16", lambda native=native: native)
+        assert TrainConfig(**base).use_fast_cpu is native  # auto: on only where bf16 is native
+        assert TrainConfig(**base, fast_cpu="on").use_fast_cpu and not TrainConfig(**base, fast_cpu="off").use_fast_cpu
+    assert TrainConfig(**base, fast_cpu=True).fast_cpu == "on"  # old run.json / checkpoint values
+    with pytest.raises(ValueError, match="auto, on or off"):
+        TrainConfig(**base, fast_cpu="fast")

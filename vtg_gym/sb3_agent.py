@@ -47,7 +47,7 @@ def _sb3() -> Any:
     return stable_baselines3
 
 
-def _algo_class(name: str) -> type:
+def algo_class(name: str) -> type:
     if name not in ALGOS:
         raise ValueError(f"unknown SB3 algorithm {name!r}; valid: {', '.join(ALGOS)}")
     module, _, attr = ALGOS[name].partition(":")
@@ -57,7 +57,7 @@ def _algo_class(name: str) -> type:
 def save_model(model: Any, path: str | Path, env_options: dict[str, Any] | None = None) -> Path:
     """``model.save(path)`` with the algorithm's name and the env options it trained with, so
     ``--agent sb3`` knows how to load it and which env to build."""
-    algo = next((k for k in ALGOS if type(model).__name__ == _algo_class(k).__name__), None)
+    algo = next((k for k in ALGOS if type(model).__name__ == algo_class(k).__name__), None)
     model.vtg_algo = algo
     model.vtg_env_options = dict(env_options or {})
     model.save(path)
@@ -168,7 +168,7 @@ class SB3Agent:
 
             data, _, _ = load_from_zip_file(p, device=device, load_data=True)
             self.algo = algo or infer_algo(data)
-            self.model = _algo_class(self.algo).load(p, device=device)
+            self.model = algo_class(self.algo).load(p, device=device)
             self.policy = self.model.policy
             self.env_options = dict(data.get("vtg_env_options") or {})
         else:

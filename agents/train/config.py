@@ -12,6 +12,15 @@ from typing import Literal
 from agents import registry
 
 
+def native_bf16() -> bool:
+    """Whether this CPU computes bfloat16 natively (AMX tiles or AVX512-BF16)."""
+    import torch
+
+    cpu = torch.cpu
+    checks = ("_is_amx_tile_supported", "_is_avx512_bf16_supported")
+    return any(bool(getattr(cpu, name)()) for name in checks if hasattr(cpu, name))
+
+
 @dataclass
 class TrainConfig:
     """Train one model of the registry on a vtg_gym dataset (open loop)."""
@@ -75,9 +84,10 @@ class TrainConfig:
     freeze_trunk: bool = False
     """Trajectory models: keep the MobileNet-V2 trunks fixed (with --init-encoder): each frame's pooled
     features are computed once and cached, and only the projections and generators train."""
-    fast_cpu: bool = True
-    """Run the CNN trunk under bfloat16 autocast in channels-last layout (faster on CPUs with AVX-512
-    and AMX; see experiments/bench_training.py)."""
+    fast_cpu: Literal["auto", "on", "off"] = "auto"
+    """Run the CNN trunk under bfloat16 autocast in channels-last layout: faster on CPUs with native
+    bf16 (AMX or AVX512-BF16), several times slower where bf16 is emulated (AVX2); auto: on only where
+    the CPU has native bf16 (see experiments/bench_training.py)."""
     recovery_margin_s: float = 2.0
     """cilrs only: steps within this many seconds after a perturbation are recovery, left out [s]."""
     threads: int = 0
@@ -89,7 +99,16 @@ class TrainConfig:
     progress: bool = True
     """Show a progress bar."""
 
+    @property
+    def use_fast_cpu(self) -> bool:
+        """Whether ``fast_cpu`` is on here (``auto`` asks the CPU)."""
+        return self.fast_cpu == "on" or (self.fast_cpu == "auto" and native_bf16())
+
     def __post_init__(self) -> None:
+        if isinstance(self.fast_cpu, bool):
+            self.fast_cpu = "on" if self.fast_cpu else "off"
+        if self.fast_cpu not in ("auto", "on", "off"):
+            raise ValueError(f"--fast-cpu must be auto, on or off, got {self.fast_cpu!r}")
         if isinstance(self.data, str):
             self.data = (self.data,)
         self.data = tuple(self.data)

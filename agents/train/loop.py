@@ -126,7 +126,7 @@ def run_training(cfg: TrainConfig, model_cfg: Any | None = None, log: Callable[[
     if doc is None:
         task.fit_normalizers(model, data)
     for enc in (m for m in model.modules() if isinstance(m, FrameEncoder)):
-        enc.set_fast_cpu(cfg.fast_cpu)
+        enc.set_fast_cpu(cfg.use_fast_cpu)
     if hasattr(task, "prepare"):
         task.prepare(model, data, log)
     optimizer = torch.optim.Adam(model.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay, fused=True)

@@ -1,0 +1,1 @@
+"""Reinforcement-learning baselines on the benchmark tasks (Stable-Baselines3)."""

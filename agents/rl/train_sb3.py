@@ -1,0 +1,164 @@
+"""Train an SB3 agent on a benchmark task: ``python -m agents.rl.train_sb3 --algo ppo --out runs/ppo_state``.
+
+The env is the task's (town, vehicle, traffic, all five weathers) behind AddNoise with the benchmark's
+5 s period, so the agent trains under the perturbations it is tested on. Every field below is a flag;
+its docstring is its ``--help``. ``OUT`` gets
+
+- ``model.zip``: the final model, saved with :func:`vtg_gym.sb3_agent.save_model` (the algorithm and
+  env options travel with it), so ``python -m vtg_gym.benchmark --agent sb3 --agent-kwargs
+  '{"path": "OUT/model.zip"}'`` drives it;
+- ``last.zip``: written every ``--checkpoint-every`` env steps and on Ctrl-C; ``--resume`` continues
+  from it (its step count, optimiser and, for off-policy algorithms, not the replay buffer);
+- ``tb/``: TensorBoard logs (``tensorboard --logdir OUT/tb``); ``config.json``: the options.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Literal
+
+from agents.dataclass_cli import as_dict, parse
+from vtg_gym.benchmark.tasks import TASKS
+from vtg_gym.sb3_agent import ALGOS, algo_class, save_model
+
+
+@dataclass
+class RLConfig:
+    """Train an SB3 algorithm on one AddNoise benchmark task."""
+
+    out: str
+    """Run directory: model.zip, last.zip, tb/, config.json."""
+    algo: str = field(default="ppo", metadata={"choices": lambda: list(ALGOS)})
+    """SB3 algorithm."""
+    task: str = field(default="TrainingConditions-Empty", metadata={"choices": lambda: list(TASKS)})
+    """Benchmark task whose town, vehicle and traffic the agent trains in (all five weathers)."""
+    observation: Literal["state", "camera", "camera+state"] = "state"
+    """Observation type (the env card): state needs no rendering."""
+    camera_height: int = 88
+    """Camera height for camera observations [px]."""
+    camera_width: int = 200
+    """Camera width for camera observations [px]."""
+    timesteps: int = 1_000_000
+    """Env steps in all (15 per simulated second)."""
+    n_envs: int = 2
+    """Parallel envs (SubprocVecEnv when > 1, one process each)."""
+    noise: bool = True
+    """AddNoise steering perturbations during training (the benchmark's 5 s period)."""
+    seed: int = 0
+    """Seed of the envs, the weights and the algorithm."""
+    checkpoint_every: int = 50_000
+    """Write last.zip every this many env steps."""
+    resume: bool = False
+    """Continue from OUT/last.zip."""
+    device: str = "cpu"
+    """torch device of the policy."""
+
+    def __post_init__(self) -> None:
+        if self.algo not in ALGOS:
+            raise ValueError(f"unknown --algo {self.algo!r}; valid: {', '.join(ALGOS)}")
+        if self.task not in TASKS:
+            raise ValueError(f"unknown --task {self.task!r}; valid: {', '.join(TASKS)}")
+        for name in ("timesteps", "n_envs", "checkpoint_every"):
+            if getattr(self, name) < 1:
+                raise ValueError(f"--{name.replace('_', '-')} must be >= 1, got {getattr(self, name)}")
+
+    def env_options(self) -> dict[str, Any]:
+        """The env keywords that the saved model carries (not the task's own town, vehicle, traffic)."""
+        opts: dict[str, Any] = {"observation": self.observation}
+        if self.observation != "state":
+            opts["camera"] = {"height": self.camera_height, "width": self.camera_width}
+        return opts
+
+
+def make_env(cfg: RLConfig, rank: int):
+    """A factory of the ``rank``-th training env (picklable for SubprocVecEnv)."""
+    return _EnvFactory(cfg.task, cfg.env_options(), cfg.noise, cfg.seed + rank)
+
+
+@dataclass
+class _EnvFactory:
+    task: str
+    options: dict[str, Any]
+    noise: bool
+    seed: int
+
+    def __call__(self):
+        import gymnasium as gym
+        from stable_baselines3.common.monitor import Monitor
+
+        import vtg_gym  # noqa: F401
+        from vtg_gym.wrappers.add_noise import AddNoise
+
+        t = TASKS[self.task]
+        env = gym.make("vtg_gym/Drive-v0", town=t.town, vehicle=t.vehicle, traffic=t.traffic, weather="all",
+                       **self.options)
+        env = AddNoise(env, period_s=5.0, enabled=self.noise, seed=self.seed)
+        env = Monitor(env, info_keywords=("outcome",))
+        env.reset(seed=self.seed)
+        return env
+
+
+def _atomic_save(model: Any, path: Path, cfg: RLConfig) -> None:
+    tmp = path.with_name(f".{path.stem}.tmp")
+    written = save_model(model, tmp, cfg.env_options())
+    os.replace(written, path)
+
+
+def train(cfg: RLConfig, progress: bool = True) -> Path:
+    """Train (or resume) and return the path of model.zip."""
+    from stable_baselines3.common.callbacks import BaseCallback
+    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
+
+    out = Path(cfg.out)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "config.json").write_text(json.dumps(as_dict(cfg), indent=2))
+    factories = [make_env(cfg, i) for i in range(cfg.n_envs)]
+    venv = SubprocVecEnv(factories) if cfg.n_envs > 1 else DummyVecEnv(factories)
+    algo = algo_class(cfg.algo)
+    last = out / "last.zip"
+    policy = "MlpPolicy" if cfg.observation == "state" else "MultiInputPolicy"
+    if cfg.resume:
+        if not last.exists():
+            raise FileNotFoundError(f"--resume: no {last} to continue from")
+        model = algo.load(last, env=venv, device=cfg.device, tensorboard_log=str(out / "tb"))
+    else:
+        model = algo(policy, venv, seed=cfg.seed, device=cfg.device, tensorboard_log=str(out / "tb"), verbose=0)
+
+    class Checkpoint(BaseCallback):
+        def __init__(self):
+            super().__init__()
+            self.next = (model.num_timesteps // cfg.checkpoint_every + 1) * cfg.checkpoint_every
+
+        def _on_step(self) -> bool:
+            if self.num_timesteps >= self.next:
+                _atomic_save(self.model, last, cfg)
+                self.next += cfg.checkpoint_every
+            return True
+
+    left = cfg.timesteps - model.num_timesteps
+    try:
+        if left > 0:
+            model.learn(left, callback=Checkpoint(), reset_num_timesteps=False, progress_bar=False,
+                        tb_log_name=cfg.algo)
+    except KeyboardInterrupt:
+        _atomic_save(model, last, cfg)
+        print(f"interrupted at {model.num_timesteps} steps: {last} written; continue with --resume")
+        raise
+    finally:
+        venv.close()
+    _atomic_save(model, last, cfg)
+    final = out / "model.zip"
+    _atomic_save(model, final, cfg)
+    print(f"{cfg.algo} on {cfg.task} ({cfg.observation}): {model.num_timesteps} steps; {final}")
+    return final
+
+
+def main(argv: list[str] | None = None) -> None:
+    train(parse(RLConfig, argv, prog="python -m agents.rl.train_sb3"))
+
+
+if __name__ == "__main__":
+    main()
