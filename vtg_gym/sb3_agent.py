@@ -60,8 +60,10 @@ def save_model(model: Any, path: str | Path, env_options: dict[str, Any] | None 
     algo = next((k for k in ALGOS if type(model).__name__ == algo_class(k).__name__), None)
     model.vtg_algo = algo
     model.vtg_env_options = dict(env_options or {})
+    path = Path(path)
+    path = path if path.suffix else path.with_suffix(".zip")  # SB3 adds .zip only to a bare name
     model.save(path)
-    return Path(path) if str(path).endswith(".zip") else Path(f"{path}.zip")
+    return path
 
 
 def infer_algo(data: dict[str, Any]) -> str:

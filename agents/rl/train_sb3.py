@@ -55,12 +55,20 @@ class RLConfig:
     """Continue from OUT/last.zip."""
     device: str = "cpu"
     """torch device of the policy."""
+    algo_kwargs: str = "{}"
+    """JSON of the algorithm's own keyword arguments, e.g. '{"n_steps": 512, "learning_rate": 1e-4}'."""
 
     def __post_init__(self) -> None:
         if self.algo not in ALGOS:
             raise ValueError(f"unknown --algo {self.algo!r}; valid: {', '.join(ALGOS)}")
         if self.task not in TASKS:
             raise ValueError(f"unknown --task {self.task!r}; valid: {', '.join(TASKS)}")
+        try:
+            kwargs = json.loads(self.algo_kwargs)
+        except json.JSONDecodeError as e:
+            raise ValueError(f"--algo-kwargs is not JSON: {e}") from e
+        if not isinstance(kwargs, dict):
+            raise ValueError(f"--algo-kwargs must be a JSON object, got {self.algo_kwargs!r}")
         for name in ("timesteps", "n_envs", "checkpoint_every"):
             if getattr(self, name) < 1:
                 raise ValueError(f"--{name.replace('_', '-')} must be >= 1, got {getattr(self, name)}")
@@ -102,7 +110,7 @@ class _EnvFactory:
 
 
 def _atomic_save(model: Any, path: Path, cfg: RLConfig) -> None:
-    tmp = path.with_name(f".{path.stem}.tmp")
+    tmp = path.with_name(f".{path.stem}.tmp.zip")
     written = save_model(model, tmp, cfg.env_options())
     os.replace(written, path)
 
@@ -125,7 +133,8 @@ def train(cfg: RLConfig, progress: bool = True) -> Path:
             raise FileNotFoundError(f"--resume: no {last} to continue from")
         model = algo.load(last, env=venv, device=cfg.device, tensorboard_log=str(out / "tb"))
     else:
-        model = algo(policy, venv, seed=cfg.seed, device=cfg.device, tensorboard_log=str(out / "tb"), verbose=0)
+        model = algo(policy, venv, seed=cfg.seed, device=cfg.device, tensorboard_log=str(out / "tb"), verbose=0,
+                     **json.loads(cfg.algo_kwargs))
 
     class Checkpoint(BaseCallback):
         def __init__(self):
