@@ -47,6 +47,12 @@ def test_recorded_fields_and_attributes(small):
         np.testing.assert_allclose(step, ep["speed"][1:] * a["dt"], atol=0.15)
         assert 0.0 <= ep["route_completion"].min() and ep["route_completion"].max() <= 1.0
         assert set(np.unique(ep["command"])) <= {0, 1, 2}
+        # the env's odometry: the start pose's frame, so its distance from the start is the world one
+        odo = ep["odometry"]
+        assert odo.shape == (len(ep), 3) and ep.final["odometry"].shape == (3,)
+        np.testing.assert_allclose(odo[0], 0.0, atol=0.05)
+        world = np.linalg.norm(ep["position"][:, :2] - ep["position"][0, :2], axis=1)
+        np.testing.assert_allclose(np.linalg.norm(odo[:, :2], axis=1), world, atol=0.1)
 
 
 def test_applied_steering_differs_exactly_in_noise_and_recovers(small):

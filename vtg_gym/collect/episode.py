@@ -81,7 +81,7 @@ def drive(env, agent: Agent, seed: int, record_images: bool = True, weather: str
     planner = getattr(labeller, "plan", None)
     rows: dict[str, list] = {k: [] for k in ("image", "position", "yaw", "speed", "command", "action", "expert_action",
                                              "noise", "collision", "lane_offset", "heading_error",
-                                             "route_completion", "reward", "time", "expert_plan", "driver")}
+                                             "route_completion", "reward", "time", "expert_plan", "driver", "odometry")}
     taken, calm_s, dt = False, 0.0, float(env.unwrapped.config.dt)
     while True:
         label = np.asarray(labeller.act(obs, info), dtype=np.float32)
@@ -102,6 +102,7 @@ def drive(env, agent: Agent, seed: int, record_images: bool = True, weather: str
         rows["yaw"].append(info["yaw"])
         rows["speed"].append(info["speed"])
         rows["command"].append(obs["command"])
+        rows["odometry"].append(obs["odometry"])
         rows["action"].append(ninfo["action_applied"])
         rows["expert_action"].append(label)
         rows["noise"].append(ninfo["noise_active"])
@@ -116,7 +117,7 @@ def drive(env, agent: Agent, seed: int, record_images: bool = True, weather: str
             break
     steps = {k: np.asarray(v) for k, v in rows.items() if v}
     final = {"image": obs["image"], "position": info["position"], "yaw": info["yaw"], "speed": info["speed"],
-             "command": obs["command"]}
+             "command": obs["command"], "odometry": obs["odometry"]}
     return steps, final, info
 
 

@@ -47,6 +47,8 @@ OPTIONAL_STEP_FIELDS: dict[str, Field] = {
                                              "(vtg_gym.expert.plan): 22 points 2 steps apart, (x right [m], "
                                              "y forward [m], v [m/s]) in the body frame: the trajectory label "
                                              "in any state, whoever drives"),
+    "odometry": Field("float32", (3,), "the env's odometry observation: x forward, y left [m] and yaw [rad] "
+                                       "relative to the episode's start pose"),
     "driver": Field("int8", (), "who chose this step's action: 0 the labeller (the expert), 1 the agent "
                                 "being trained (DAgger collection)"),
 }
@@ -82,7 +84,7 @@ EPISODE_ATTRS: dict[str, str] = {
 
 #: The observation after the last step (the episode's terminal observation), stored once per episode
 #: as ``final/<name>`` when the writer has it; same dtypes and units as the per-step fields.
-FINAL_FIELDS = ("image", "position", "yaw", "speed", "command")
+FINAL_FIELDS = ("image", "position", "yaw", "speed", "command", "odometry")
 
 OUTCOMES = ("success", "collision", "timeout", "off_route")
 

@@ -64,7 +64,7 @@ def write_episode(root: str | os.PathLike, episode_id: int, steps: dict[str, np.
     for name, value in (final or {}).items():
         if name not in FINAL_FIELDS:
             raise ValueError(f"final observation field {name!r} is not one of {list(FINAL_FIELDS)}")
-        arr = np.asarray(value, dtype=STEP_FIELDS[name].dtype)
+        arr = np.asarray(value, dtype=field_spec(name).dtype)
         if arr.shape != arrays[name].shape[1:]:
             raise ValueError(f"final {name!r} has shape {arr.shape}, steps have {arrays[name].shape[1:]}")
         arrays[_FINAL_PREFIX + name] = arr
