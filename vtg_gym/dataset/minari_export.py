@@ -8,17 +8,30 @@ data, so a finished store is exported to it::
 
 Mapping of one episode of T steps to a Minari episode:
 
-* ``observations``: Dict(image uint8 HxWx3, speed float32[1], command Discrete(3), position
-  float64[3], yaw float64[1]), T + 1 entries: the T recorded steps and the terminal observation
-  (``final/*``; an older store without it repeats the last step's observation).
-* ``actions``: the applied action (noise included), float32[3].
+* ``observations``: the env's own observation Dict (image uint8 HxWx3, speed float32[1], command
+  Discrete(3), odometry float32[3]: x forward, y left [m], yaw [rad] from the start pose), T + 1
+  entries: the T recorded steps and the terminal observation (``final/*``; an older store without it
+  repeats the last step's observation). A store recorded before the collector kept ``odometry``
+  gets it from the first recorded pose (the start pose, within a few cm).
+* ``actions``: the applied action (noise included), float32[3]. **The imitation label is
+  ``infos["expert_action"]``**: :func:`vtg_gym.dataset.minari_labels.expert_transitions` returns
+  imitation ``Transitions`` with either, chosen explicitly.
 * ``rewards``; ``terminations`` true on the last step for success, collision and off_route;
   ``truncations`` true on the last step for timeout.
-* ``infos`` (T + 1 entries, the first is the reset's): ``expert_action`` (the label), ``noise``,
-  ``collision``, ``lane_offset``, ``heading_error``, ``route_completion``, ``time``.
-* Each episode's condition (town, vehicle, weather, traffic, outcome, seed) goes into the dataset's
-  ``description`` (JSON, key ``episodes``, in Minari's episode order); the full attributes stay in the
-  store. Minari episode ``i`` is episode id ``store_episode_ids[i]`` of the store.
+* ``infos`` (T + 1 entries): ``expert_action`` (the label), ``noise``, ``collision``, ``lane_offset``,
+  ``heading_error``, ``route_completion``, ``time``, the first entry the reset's (zeros) and entry
+  t + 1 step t's; and the world pose of each observation, ``position`` [T+1,3] (x, y, z [m]) and
+  ``yaw`` [T+1] (rad), aligned with ``observations``.
+* ``env_spec``: ``vtg_gym/Drive-v0`` with the collection's town, vehicle, traffic, weathers, camera
+  size and route lengths, behind AddNoise with the collection's period; ``eval_env_spec``: the
+  benchmark task of that town, vehicle and traffic (all weathers, AddNoise every 5 s). So
+  ``recover_environment()`` and ``recover_environment(eval_env=True)`` build envs whose spaces are the
+  dataset's. One env spec holds one (town, vehicle, traffic): a store that mixes several is refused
+  unless ``where`` picks one (``--where town=Town01 vehicle=car traffic=dynamic``).
+* ``description`` (JSON): ``card`` (a short dataset card: episodes, frames, km, hours, conditions,
+  noise, collector version), the store's name and metadata (no machine paths), and each episode's
+  condition (town, vehicle, weather, traffic, outcome, seed) under ``episodes``, in Minari's order;
+  Minari episode ``i`` is episode id ``store_episode_ids[i]`` of the store.
 
 Images are stored raw (``jpeg_encoding=False``): lossless, and no jax is needed.
 """
@@ -43,13 +56,18 @@ INFO_FIELDS = ("expert_action", "noise", "collision", "lane_offset", "heading_er
 
 
 def observation_space(height: int, width: int) -> spaces.Dict:
-    return spaces.Dict({
-        "image": spaces.Box(0, 255, (height, width, 3), np.uint8),
-        "speed": spaces.Box(-20.0, 80.0, (1,), np.float32),
-        "command": spaces.Discrete(3),
-        "position": spaces.Box(-1e4, 1e4, (3,), np.float64),
-        "yaw": spaces.Box(-np.pi, np.pi, (1,), np.float64),
-    })
+    """The env's camera observation space (``vtg_gym/Drive-v0``, ``observation="camera"``)."""
+    from vtg_gym.envs.drive_env import camera_observation_space
+
+    return camera_observation_space(height, width)
+
+
+def odometry_from_poses(position: np.ndarray, yaw: np.ndarray) -> np.ndarray:
+    """[N,3] x forward, y left [m], yaw [rad] of each pose in the frame of the first one."""
+    c, s = np.cos(yaw[0]), np.sin(yaw[0])
+    d = position[:, :2] - position[0, :2]
+    rel = np.arctan2(np.sin(yaw - yaw[0]), np.cos(yaw - yaw[0]))
+    return np.stack([c * d[:, 0] + s * d[:, 1], -s * d[:, 0] + c * d[:, 1], rel], axis=1).astype(np.float32)
 
 
 ACTION_SPACE = spaces.Box(np.array([-1, 0, 0], np.float32), np.array([1, 1, 1], np.float32), (3,), np.float32)
@@ -65,12 +83,15 @@ def episode_buffer(ep: Episode, index: int):
         return np.concatenate([np.asarray(ep[name]), np.asarray(last)[None]]).astype(dtype)
 
     n = len(ep)
+    position, yaw = obs_field("position", np.float64), obs_field("yaw", np.float64)
+    recorded = "odometry" in ep.keys()
+    odometry = obs_field("odometry", np.float32) if recorded else odometry_from_poses(position, yaw)
+    limit = np.array([5000, 5000, np.pi], np.float32)
     obs = {
         "image": obs_field("image", np.uint8),
-        "speed": obs_field("speed", np.float32).reshape(n + 1, 1),
+        "speed": np.clip(obs_field("speed", np.float32).reshape(n + 1, 1), -20.0, 80.0),
         "command": obs_field("command", np.int64),
-        "position": obs_field("position", np.float64),
-        "yaw": obs_field("yaw", np.float64).reshape(n + 1, 1),
+        "odometry": np.clip(odometry, -limit, limit),
     }
     outcome = ep.attrs.get("outcome")
     term = np.zeros(n, bool)
@@ -83,6 +104,7 @@ def episode_buffer(ep: Episode, index: int):
     for name in INFO_FIELDS:
         arr = np.asarray(ep[name])
         infos[name] = np.concatenate([np.zeros_like(arr[:1]), arr])  # reset info first, as Minari expects
+    infos["position"], infos["yaw"] = position, yaw
     return EpisodeBuffer(id=index, seed=ep.attrs.get("seed"), observations=obs,
                          actions=np.asarray(ep["action"], np.float32), rewards=list(np.asarray(ep["reward"], float)),
                          terminations=list(term), truncations=list(trunc), infos=infos)
@@ -117,50 +139,149 @@ def check_dataset_id(dataset_id: str, datasets_dir: str | os.PathLike | None = N
                              "--overwrite (minari_export) to replace it, or choose another id")
 
 
+CONDITION_KEYS = ("town", "vehicle", "traffic")
+
+
+def env_spec(condition: dict[str, Any], meta: dict[str, Any], weathers: list[str], size: tuple[int, int]):
+    """The ``EnvSpec`` that reproduces a store's collection conditions (see the module docstring)."""
+    import dataclasses
+
+    import gymnasium as gym
+    from gymnasium.envs.registration import WrapperSpec
+
+    import vtg_gym  # noqa: F401  (registers the ids)
+    from vtg_gym.weather.presets import WEATHERS
+
+    collect = meta.get("collect", {})
+    kwargs: dict[str, Any] = {k: condition[k] for k in CONDITION_KEYS}
+    kwargs["weather"] = "all" if sorted(weathers) == sorted(WEATHERS) else (weathers[0] if len(weathers) == 1
+                                                                            else list(weathers))
+    kwargs["camera"] = {"height": int(size[0]), "width": int(size[1])}
+    if collect.get("route_length_m"):
+        kwargs["route_length_m"] = list(collect["route_length_m"])
+    wrappers = ()
+    if collect.get("noise", True):
+        period = float(collect.get("noise_period_s") or 6.0)
+        wrappers = (WrapperSpec("AddNoise", "vtg_gym.wrappers.add_noise:AddNoise", {"period_s": period}),)
+    return dataclasses.replace(gym.spec("vtg_gym/Drive-v0"), kwargs=kwargs, additional_wrappers=wrappers)
+
+
+def eval_env_spec(condition: dict[str, Any], size: tuple[int, int]):
+    """The ``EnvSpec`` of the benchmark task with this (town, vehicle, traffic): all weathers, AddNoise 5 s."""
+    import dataclasses
+
+    import gymnasium as gym
+    from gymnasium.envs.registration import WrapperSpec
+
+    import vtg_gym  # noqa: F401
+    from vtg_gym.benchmark.tasks import TASKS
+
+    task = next((t for t in TASKS.values() if (t.town, t.vehicle, t.traffic) == tuple(condition[k] for k in CONDITION_KEYS)),
+                None)
+    if task is None:
+        return None
+    kwargs = {"town": task.town, "vehicle": task.vehicle, "traffic": task.traffic, "weather": "all",
+              "camera": {"height": int(size[0]), "width": int(size[1])}}
+    wrappers = (WrapperSpec("AddNoise", "vtg_gym.wrappers.add_noise:AddNoise", {"period_s": 5.0}),)
+    return dataclasses.replace(gym.spec("vtg_gym/Drive-v0"), kwargs=kwargs, additional_wrappers=wrappers)
+
+
+def parse_where(items: list[str] | None) -> dict[str, str]:
+    """``["town=Town01", ...]`` -> ``{"town": "Town01", ...}`` (keys: town, vehicle, traffic, weather)."""
+    out: dict[str, str] = {}
+    for item in items or []:
+        key, sep, value = item.partition("=")
+        if not sep or key not in CONDITION_KEYS + ("weather",):
+            raise ValueError(f"--where {item!r}: expected KEY=VALUE with KEY one of town, vehicle, traffic, weather")
+        out[key] = value
+    return out
+
+
+def dataset_card(name: str, attrs: list[dict[str, Any]], frames: int, meta: dict[str, Any]) -> str:
+    """A short dataset card (markdown)."""
+    import vtg_gym
+
+    km = sum(float(a.get("distance_m") or 0.0) for a in attrs) / 1000
+    hours = sum(float(a.get("duration_s") or 0.0) for a in attrs) / 3600
+    conds = sorted({"/".join(str(a.get(k)) for k in CONDITION_KEYS) for a in attrs})
+    weathers = sorted({str(a.get("weather")) for a in attrs})
+    collect = meta.get("collect", {})
+    noise = (f"AddNoise every {collect.get('noise_period_s')} s (labels: the expert's un-noised actions)"
+             if collect.get("noise", True) else "no noise")
+    outcomes = {o: sum(a.get("outcome") == o for a in attrs) for o in sorted({str(a.get("outcome")) for a in attrs})}
+    return (f"# {name}\n\nvtg_gym {vtg_gym.__version__} episode store exported to Minari.\n\n"
+            f"- episodes: {len(attrs)}; frames: {frames}; {km:.1f} km; {hours:.2f} h\n"
+            f"- conditions (town/vehicle/traffic): {', '.join(conds)}; weathers: {', '.join(weathers)}\n"
+            f"- noise: {noise}\n- outcomes: {outcomes}\n"
+            f"- driver: {collect.get('agent', 'expert')}; labeller: {collect.get('labeller', 'expert')}\n"
+            f"- actions are the applied (noisy) ones; train on infos['expert_action'] "
+            f"(vtg_gym.dataset.minari_labels.expert_transitions)\n")
+
+
 def export_to_minari(data: str | os.PathLike | Dataset, dataset_id: str, datasets_dir: str | os.PathLike | None = None,
-                     chunk_episodes: int = 8, overwrite: bool = False, author: str | None = None):
+                     chunk_episodes: int = 8, overwrite: bool = False, author: str | None = None,
+                     where: dict[str, str] | None = None):
     """Write the store at ``data`` as Minari dataset ``dataset_id``; return the ``MinariDataset``.
 
     ``datasets_dir`` overrides ``$MINARI_DATASETS_PATH`` (default ``~/.minari/datasets``). Episodes are
     added ``chunk_episodes`` at a time so memory stays bounded. An existing dataset id is an error
-    unless ``overwrite``.
+    unless ``overwrite``. ``where`` keeps only the episodes whose attributes match (town, vehicle,
+    traffic, weather); the episodes left must share one (town, vehicle, traffic).
     """
     try:
         import minari
     except ImportError as e:
         raise ImportError("Minari export needs the 'minari' extra: pip install 'vtg_gym[minari]'") from e
+    from vtg_gym.dataset.store import read_attrs
+
     ds = data if isinstance(data, Dataset) else load(data)
     if len(ds) == 0:
         raise ValueError(f"{ds.root} holds no episodes to export")
-    first = ds[0]
+    where = dict(where or {})
+    all_attrs = [read_attrs(ds.root, i) for i in ds.episode_ids]
+    chosen = [k for k, a in enumerate(all_attrs) if all(str(a.get(key)) == v for key, v in where.items())]
+    if not chosen:
+        raise ValueError(f"no episode of {Path(ds.root).name} matches --where {where}")
+    attrs = [all_attrs[k] for k in chosen]
+    conditions = sorted({tuple(str(a.get(k)) for k in CONDITION_KEYS) for a in attrs})
+    if len(conditions) > 1:
+        options = "; ".join(" ".join(f"{k}={v}" for k, v in zip(CONDITION_KEYS, c)) for c in conditions)
+        raise ValueError(f"the store mixes {len(conditions)} (town, vehicle, traffic) conditions, and one Minari "
+                         f"env spec holds one: export each with --where (where=...): {options}")
+    condition = dict(zip(CONDITION_KEYS, conditions[0]))
+    first = ds[chosen[0]]
     h, w = first["image"].shape[1:3]
     with _datasets_dir(datasets_dir):
         if dataset_id in minari.list_local_datasets():
             if not overwrite:
                 raise ValueError(f"Minari dataset {dataset_id!r} already exists; pass overwrite=True (--overwrite)")
             minari.delete_dataset(dataset_id)
-        from vtg_gym.dataset.store import read_attrs
-
         keys = ("town", "vehicle", "weather", "traffic", "outcome", "seed")
+        frames = sum(int(a.get("steps") or 0) for a in attrs)
+        name = Path(ds.root).name
         description = json.dumps({
-            "source": "vtg_gym.collect episode store", "store": str(Path(ds.root).resolve()),
-            "store_meta": ds.meta, "store_episode_ids": ds.episode_ids, "info_fields": list(INFO_FIELDS),
-            "episodes": [{k: read_attrs(ds.root, i).get(k) for k in keys} for i in ds.episode_ids],
+            "card": dataset_card(dataset_id, attrs, frames, ds.meta),
+            "source": "vtg_gym.collect episode store", "store": name, "where": where,
+            "store_meta": ds.meta, "store_episode_ids": [ds.episode_ids[k] for k in chosen],
+            "info_fields": list(INFO_FIELDS) + ["position", "yaw"],
+            "episodes": [{k: a.get(k) for k in keys} for a in attrs],
         })
+        spec = env_spec(condition, ds.meta, sorted({str(a.get("weather")) for a in attrs}), (h, w))
+        eval_spec = eval_env_spec(condition, (h, w))
         result = None
-        for start in range(0, len(ds), chunk_episodes):
+        for start in range(0, len(chosen), chunk_episodes):
             buffers = []
-            for i in range(start, min(start + chunk_episodes, len(ds))):
-                ep = first if i == 0 else ds[i]
+            for j in range(start, min(start + chunk_episodes, len(chosen))):
+                ep = first if j == 0 else ds[chosen[j]]
                 if ep["image"].shape[1:3] != (h, w):
-                    raise ValueError(f"episode {ds.episode_ids[i]} has images {ep['image'].shape[1:3]}, "
+                    raise ValueError(f"episode {ds.episode_ids[chosen[j]]} has images {ep['image'].shape[1:3]}, "
                                      f"the first has {(h, w)}: one Minari dataset needs one resolution")
-                buffers.append(episode_buffer(ep, i))
+                buffers.append(episode_buffer(ep, j))
             if result is None:
-                with warnings.catch_warnings():  # no env spec, eval env or e-mail: documented above
-                    warnings.filterwarnings("ignore", message=".*(author_email|eval_env|env_spec).*")
+                with warnings.catch_warnings():  # no e-mail: documented above
+                    warnings.filterwarnings("ignore", message=".*author_email.*")
                     result = minari.create_dataset_from_buffers(
-                        dataset_id, buffers, env=None, observation_space=observation_space(h, w),
+                        dataset_id, buffers, env=spec, eval_env=eval_spec, observation_space=observation_space(h, w),
                         action_space=ACTION_SPACE, algorithm_name="vtg_gym expert + AddNoise",
                         author=author or "vtg_gym", code_permalink="vtg_gym.dataset.minari_export",
                         description=description, jpeg_encoding=False)
@@ -180,13 +301,17 @@ def build_parser() -> argparse.ArgumentParser:
                    help="Minari datasets directory; None: $MINARI_DATASETS_PATH or ~/.minari/datasets")
     p.add_argument("--chunk-episodes", type=int, default=8, metavar="N", help="episodes held in memory at once")
     p.add_argument("--overwrite", action="store_true", help="replace an existing dataset with this id")
+    p.add_argument("--where", nargs="+", default=None, metavar="KEY=VALUE",
+                   help="export only the episodes with these attributes (town, vehicle, traffic, weather); "
+                        "needed when the store mixes several (town, vehicle, traffic)")
     return p
 
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
-        ds = export_to_minari(args.data, args.dataset_id, args.datasets_dir, args.chunk_episodes, args.overwrite)
+        ds = export_to_minari(args.data, args.dataset_id, args.datasets_dir, args.chunk_episodes, args.overwrite,
+                              where=parse_where(args.where))
     except (ValueError, ImportError, DatasetError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2

@@ -95,6 +95,17 @@ class PrivilegedState:
     config: DriveConfig
 
 
+def camera_observation_space(height: int, width: int) -> spaces.Dict:
+    """The ``observation="camera"`` space for an image of ``height`` x ``width`` pixels."""
+    return spaces.Dict({
+        "image": spaces.Box(0, 255, (height, width, 3), np.uint8),
+        "speed": spaces.Box(-20.0, 80.0, (1,), np.float32),
+        "command": spaces.Discrete(3),
+        "odometry": spaces.Box(np.array([-5000, -5000, -np.pi], np.float32),
+                               np.array([5000, 5000, np.pi], np.float32), (3,), np.float32),
+    })
+
+
 ACTION_LOW = np.array([-1.0, 0.0, 0.0], dtype=np.float32)
 ACTION_HIGH = np.array([1.0, 1.0, 1.0], dtype=np.float32)
 CHASE_CAMERA = CameraConfig(height=240, width=320, fov_deg=75.0, near_m=0.2, far_m=150.0)
@@ -118,13 +129,7 @@ class DriveEnv(gym.Env):
         self.world = World(self.town, self.vehicle_spec, cfg.camera, cfg.physics_hz, cfg.traffic, cfg.traffic_density)
         self.planner = RoutePlanner(self.town.graph, cfg.command_distance_m)
         h, w = cfg.camera.height, cfg.camera.width
-        self._camera_space = spaces.Dict({
-            "image": spaces.Box(0, 255, (h, w, 3), np.uint8),
-            "speed": spaces.Box(-20.0, 80.0, (1,), np.float32),
-            "command": spaces.Discrete(3),
-            "odometry": spaces.Box(np.array([-5000, -5000, -np.pi], np.float32),
-                                   np.array([5000, 5000, np.pi], np.float32), (3,), np.float32),
-        })
+        self._camera_space = camera_observation_space(h, w)
         state_space = spaces.Box(-STATE_BOUND, STATE_BOUND, (STATE_SIZE,), np.float32)
         self.observation_space = {
             "camera": self._camera_space,
