@@ -26,6 +26,7 @@ RELEASED = {
     "vtgnet": CHECKPOINT_DIR / "vtgnet.pt",
     "cilrs": CHECKPOINT_DIR / "cilrs.pt",
     "cilrs_pp": CHECKPOINT_DIR / "cilrs_pp.pt",
+    "frame_planner": CHECKPOINT_DIR / "frame_planner.pt",
 }
 
 

@@ -61,6 +61,7 @@ _REGISTRY: dict[str, AgentFactory] = {
     "vtgnet": "agents.closed_loop:TrajectoryAgent",  # any trajectory model checkpoint, tracked by a PID
     "cilrs": "agents.closed_loop:ControlAgent",  # CILRS / CILRS++ checkpoints: end-to-end control
     "cilrs_pp": "agents.closed_loop:cilrs_pp_agent",  # the same, defaulting to the released CILRS++
+    "frame_planner": "agents.closed_loop:frame_planner_agent",  # trajectory agent, the released frame planner
     "expert_plan": "agents.closed_loop:ExpertPlanAgent",  # the expert's plan through the tracker (its check)
     "sb3": "vtg_gym.sb3_agent:SB3Agent",  # any saved Stable-Baselines3 model or SB3/imitation policy
 }

@@ -40,13 +40,14 @@ class TrajectoryAgent:
     needs_camera = True
     SAFE_STOP_DECEL_M_S2 = 4.0
 
-    def __init__(self, checkpoint: str = "", threads: int = 1, safe_stop_sigma_m: float = 0.0):
+    def __init__(self, checkpoint: str = "", threads: int = 1, safe_stop_sigma_m: float = 0.0,
+                 release: str = "vtgnet"):
         if safe_stop_sigma_m < 0:
             raise ValueError(f"safe_stop_sigma_m must be >= 0 (0: off), got {safe_stop_sigma_m}")
         self.safe_stop_sigma_m = float(safe_stop_sigma_m)
         self.safe_stopping = False
         torch.set_num_threads(int(threads))
-        checkpoint = checkpoint or str(released("vtgnet"))
+        checkpoint = checkpoint or str(released(release))
         self.model, doc = load_model(checkpoint)
         self.model_name = doc["model"]["name"]
         try:
@@ -110,6 +111,12 @@ class ControlAgent:
         speed = torch.tensor([float(np.asarray(obs["speed"]).reshape(-1)[0])])
         out = self.model(frame, speed, torch.tensor([int(obs["command"])]))
         return out.action[0].double().numpy().astype(np.float32)
+
+
+def frame_planner_agent(checkpoint: str = "", threads: int = 1) -> TrajectoryAgent:
+    """``--agent frame_planner``: a TrajectoryAgent whose default checkpoint is the released frame
+    planner (one frame, the speed and the command -> the expert's plan; no uncertainty)."""
+    return TrajectoryAgent(checkpoint, threads, release="frame_planner")
 
 
 def cilrs_pp_agent(checkpoint: str = "", threads: int = 1) -> ControlAgent:
