@@ -7,7 +7,8 @@
 # Data, models and logs go to $RUNS (default ~/vtg_runs), outside the work tree. Every stage is
 # resumable: rerun the same command after an interruption (collect --resume, train --resume). A
 # finished stage leaves $RUNS/done/STAGE, and its wall time is appended to $RUNS/times.txt.
-# THREADS (default 1) is each training stage's torch threads; WORKERS (default 2) each collection's.
+# THREADS (default 1) is each training stage's torch threads; WORKERS (default 2) each collection's
+# (and the benchmark's); EPISODES (default 60, the paper's) the grid's episodes per task.
 # Training lengths (--max-steps) are sized for a 2-core CPU session (a frame-planner step of 64 frames
 # at 64x144 takes about 1 s on one AVX2 core); more steps are better where there is time.
 set -euo pipefail
@@ -70,9 +71,11 @@ stage_release() {  # half-precision, weights-only copies into agents/checkpoints
     for name in vtgnet cilrs cilrs_pp; do
         $PY -m agents.release "$M/$name/best.pt" "agents/checkpoints/$name.pt"
     done
+    $PY -m agents.release "$M/fp_b/best.pt" agents/checkpoints/frame_planner.pt
 }
 stage_table4() {  # the grid: 60 episodes per task per agent, experiments/results/table4/
-    $PY -m experiments.table4 --agents expert vtgnet cilrs_pp cilrs --episodes-per-task 60 --workers "$WORKERS"
+    $PY -m experiments.table4 --agents expert vtgnet frame_planner cilrs_pp cilrs --episodes-per-task "${EPISODES:-60}" \
+        --workers "$WORKERS"
 }
 
 STAGES=(expert_a expert_noisy fp_a dagger_1 fp_b vtgnet cilrs cilrs_pp release table4)
