@@ -52,7 +52,7 @@ stage_dagger_1() {  # DAgger: fp_a drives, the expert labels (and takes over bey
 }
 stage_fp_b() {  # the frame planner again, from fp_a's encoder, on everything
     train "$M/fp_b" --model frame_planner --data "$D/expert_a" "$D/expert_noisy" "$D/dagger_1" \
-        --init-encoder "$M/fp_a/best.pt" "${SIZE[@]}" "${FRAME[@]}" --max-steps 1400
+        --init-encoder "$M/fp_a/best.pt" "${SIZE[@]}" "${FRAME[@]}" --max-steps 2000
 }
 stage_vtgnet() {  # VTGNet: fp_b's frame encoder, trunk frozen; the generators train on every step's plan
     train "$M/vtgnet" --model vtgnet --data "$D/expert_a" "$D/expert_noisy" "$D/dagger_1" \

@@ -28,3 +28,14 @@ def test_bad_options_are_clear():
         RLConfig(out="x", algo_kwargs="{n_steps")
     with pytest.raises(FileNotFoundError, match="no .*last.zip"):
         train(RLConfig(out="/nonexistent_dir_for_test/x", resume=True, n_envs=1))
+
+
+def test_bench_rl_prints_its_ratios(capsys):
+    import re
+
+    from experiments.bench_rl import main as bench
+
+    bench(["--steps", "20"])
+    lines = capsys.readouterr().out.strip().splitlines()
+    assert re.fullmatch(r"state vs camera: \d+\.\d\dx", lines[2])
+    assert re.fullmatch(r"SubprocVecEnv 2 vs 1: \d+\.\d\dx", lines[-1])
