@@ -112,3 +112,24 @@ def test_benchmark_runs_a_learned_agent(checkpoints, tmp_path):
     trace = ep["trace"]
     assert len(trace["sigma_m"]) == len(trace["time_s"]) == ep["steps"] and all(s > 0 for s in trace["sigma_m"])
     assert trace["safe_stop"] == [0.0] * ep["steps"]
+
+
+@pytest.mark.parametrize("raw, applied", [((0.1, 0.9, 0.0003), (0.1, 0.9, 0.0)),   # regression's tiny brake: none
+                                          ((0.0, 0.3, 0.6), (0.0, 0.3, 0.6)),      # a real brake passes
+                                          ((0.0, 0.7, 0.4), (0.0, 0.7, 0.0))])     # throttle larger: no brake
+def test_control_agent_brake_rule_lets_the_car_pull_away(checkpoints, raw, applied):
+    from agents.cilrs.model import ControlOutput
+
+    drv = make_agent("cilrs", checkpoint=checkpoints["cilrs_pp"])
+    drv.model = lambda *a: ControlOutput(torch.tensor([raw]), torch.zeros(1), torch.zeros(1))
+    env = gym.make("vtg_gym/Drive-v0", camera={"height": 16, "width": 24})
+    try:
+        obs, info = env.reset(seed=0)
+        drv.reset(env)
+        np.testing.assert_allclose(drv.act(obs, info), applied, atol=1e-6)
+        if applied == (0.1, 0.9, 0.0):
+            for _ in range(15):
+                obs, _, _, _, info = env.step(drv.act(obs, info))
+            assert info["speed"] > 1.0  # with the raw brake it would stand still
+    finally:
+        env.close()

@@ -88,9 +88,16 @@ class TrajectoryAgent:
 
 
 class ControlAgent:
-    """Drive with an end-to-end control model (CILRS / CILRS++)."""
+    """Drive with an end-to-end control model (CILRS / CILRS++).
+
+    The model's brake passes through the rule of the CILRS authors' driving agent (coiltraine's
+    ``CoILAgent``): a brake below ``BRAKE_DEADBAND`` is no brake, and no brake while the throttle is
+    larger. A regression head never outputs exactly 0, and in this simulator (as in CARLA) any
+    brake wins over throttle: a brake of 0.0003 holds the car at rest for good.
+    """
 
     needs_camera = True
+    BRAKE_DEADBAND = 0.05
 
     def __init__(self, checkpoint: str = "", threads: int = 1, release: str = "cilrs"):
         torch.set_num_threads(int(threads))
@@ -110,7 +117,10 @@ class ControlAgent:
         frame = to_model_frames(np.asarray(obs["image"])[None], *self.size)
         speed = torch.tensor([float(np.asarray(obs["speed"]).reshape(-1)[0])])
         out = self.model(frame, speed, torch.tensor([int(obs["command"])]))
-        return out.action[0].double().numpy().astype(np.float32)
+        steer, throttle, brake = (float(v) for v in out.action[0])
+        if brake < self.BRAKE_DEADBAND or throttle > brake:
+            brake = 0.0
+        return np.array([steer, throttle, brake], np.float32)
 
 
 def frame_planner_agent(checkpoint: str = "", threads: int = 1) -> TrajectoryAgent:
