@@ -48,3 +48,16 @@ def test_a_tampered_release_is_refused(tmp_path):
 def test_unknown_release_names_the_released_ones():
     with pytest.raises(ValueError, match="cilrs_pp"):
         released("resnet")
+
+
+@pytest.mark.parametrize("name, agent", [("frame_planner", "frame_planner"), ("cilrs", "cilrs"),
+                                         ("cilrs_pp", "cilrs_pp")])
+def test_shipped_checkpoints_load_weights_only_and_make_their_agent(name, agent):
+    from vtg_gym.agent import make_agent
+
+    path = released(name)
+    assert path.stat().st_size < 10e6
+    model, doc = load_model(path)
+    assert doc["model"]["name"] == name and all(p.dtype == torch.float32 for p in model.parameters())
+    drv = make_agent(agent)  # no checkpoint given: the released one
+    assert drv.model_name == name
