@@ -142,14 +142,22 @@ def check_dataset_id(dataset_id: str, datasets_dir: str | os.PathLike | None = N
 CONDITION_KEYS = ("town", "vehicle", "traffic")
 
 
-def env_spec(condition: dict[str, Any], meta: dict[str, Any], weathers: list[str], size: tuple[int, int]):
-    """The ``EnvSpec`` that reproduces a store's collection conditions (see the module docstring)."""
+def _drive_spec(kwargs: dict[str, Any], noise_period_s: float | None):
+    """``vtg_gym/Drive-v0``'s ``EnvSpec`` with ``kwargs``, behind AddNoise every ``noise_period_s`` (None: none)."""
     import dataclasses
 
     import gymnasium as gym
     from gymnasium.envs.registration import WrapperSpec
 
     import vtg_gym  # noqa: F401  (registers the ids)
+
+    wrappers = () if noise_period_s is None else (
+        WrapperSpec("AddNoise", "vtg_gym.wrappers.add_noise:AddNoise", {"period_s": float(noise_period_s)}),)
+    return dataclasses.replace(gym.spec("vtg_gym/Drive-v0"), kwargs=kwargs, additional_wrappers=wrappers)
+
+
+def env_spec(condition: dict[str, Any], meta: dict[str, Any], weathers: list[str], size: tuple[int, int]):
+    """The ``EnvSpec`` that reproduces a store's collection conditions (see the module docstring)."""
     from vtg_gym.weather.presets import WEATHERS
 
     collect = meta.get("collect", {})
@@ -159,31 +167,19 @@ def env_spec(condition: dict[str, Any], meta: dict[str, Any], weathers: list[str
     kwargs["camera"] = {"height": int(size[0]), "width": int(size[1])}
     if collect.get("route_length_m"):
         kwargs["route_length_m"] = list(collect["route_length_m"])
-    wrappers = ()
-    if collect.get("noise", True):
-        period = float(collect.get("noise_period_s") or 6.0)
-        wrappers = (WrapperSpec("AddNoise", "vtg_gym.wrappers.add_noise:AddNoise", {"period_s": period}),)
-    return dataclasses.replace(gym.spec("vtg_gym/Drive-v0"), kwargs=kwargs, additional_wrappers=wrappers)
+    period = float(collect.get("noise_period_s") or 6.0) if collect.get("noise", True) else None
+    return _drive_spec(kwargs, period)
 
 
 def eval_env_spec(condition: dict[str, Any], size: tuple[int, int]):
     """The ``EnvSpec`` of the benchmark task with this (town, vehicle, traffic): all weathers, AddNoise 5 s."""
-    import dataclasses
-
-    import gymnasium as gym
-    from gymnasium.envs.registration import WrapperSpec
-
-    import vtg_gym  # noqa: F401
     from vtg_gym.benchmark.tasks import TASKS
 
-    task = next((t for t in TASKS.values() if (t.town, t.vehicle, t.traffic) == tuple(condition[k] for k in CONDITION_KEYS)),
-                None)
-    if task is None:
+    key = tuple(condition[k] for k in CONDITION_KEYS)
+    if not any((t.town, t.vehicle, t.traffic) == key for t in TASKS.values()):
         return None
-    kwargs = {"town": task.town, "vehicle": task.vehicle, "traffic": task.traffic, "weather": "all",
-              "camera": {"height": int(size[0]), "width": int(size[1])}}
-    wrappers = (WrapperSpec("AddNoise", "vtg_gym.wrappers.add_noise:AddNoise", {"period_s": 5.0}),)
-    return dataclasses.replace(gym.spec("vtg_gym/Drive-v0"), kwargs=kwargs, additional_wrappers=wrappers)
+    kwargs = dict(condition, weather="all", camera={"height": int(size[0]), "width": int(size[1])})
+    return _drive_spec(kwargs, 5.0)
 
 
 def parse_where(items: list[str] | None) -> dict[str, str]:
