@@ -54,10 +54,11 @@ stage_fp_b() {  # the frame planner again, from fp_a's encoder, on everything
     train "$M/fp_b" --model frame_planner --data "$D/expert_a" "$D/expert_noisy" "$D/dagger_1" \
         --init-encoder "$M/fp_a/best.pt" "${SIZE[@]}" "${FRAME[@]}" --max-steps 2000
 }
-stage_vtgnet() {  # VTGNet: fp_a's frame encoder, trunk frozen; the generators train on every step's plan
+stage_vtgnet() {  # VTGNet: fp_b's frame encoder (it has seen the DAgger states), trunk frozen; the generators
+    # train on every step's plan. (From fp_a's encoder, 2000 steps, it reached the goal in 10/0/0/0/0/0%.)
     train "$M/vtgnet" --model vtgnet --data "$D/expert_a" "$D/expert_noisy" "$D/dagger_1" \
-        --init-encoder "$M/fp_a/best.pt" --freeze-trunk "${SIZE[@]}" --batch-size 64 --lr 3e-4 \
-        --threads "$THREADS" --max-steps 2000 --patience 2 --zero-init-heads --history-dropout 0.5 --attention-gain 12
+        --init-encoder "$M/fp_b/best.pt" --freeze-trunk "${SIZE[@]}" --batch-size 64 --lr 3e-4 \
+        --threads "$THREADS" --max-steps 4000 --patience 2 --zero-init-heads --history-dropout 0.5 --attention-gain 12
 }
 stage_cilrs() {  # CILRS: the noise-free steps of the expert's data only (the paper's CILRS), from fp_a's encoder
     train "$M/cilrs" --model cilrs --data "$D/expert_a" "$D/expert_noisy" --init-encoder "$M/fp_a/best.pt" \

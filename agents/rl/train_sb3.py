@@ -21,6 +21,7 @@ from pathlib import Path
 from typing import Any, Literal
 
 from agents.dataclass_cli import as_dict, parse
+from agents.rl.envs import TaskEnv
 from vtg_gym.benchmark.tasks import TASKS
 from vtg_gym.sb3_agent import ALGOS, algo_class, save_model
 
@@ -81,32 +82,9 @@ class RLConfig:
         return opts
 
 
-def make_env(cfg: RLConfig, rank: int):
+def make_env(cfg: RLConfig, rank: int) -> TaskEnv:
     """A factory of the ``rank``-th training env (picklable for SubprocVecEnv)."""
-    return _EnvFactory(cfg.task, cfg.env_options(), cfg.noise, cfg.seed + rank)
-
-
-@dataclass
-class _EnvFactory:
-    task: str
-    options: dict[str, Any]
-    noise: bool
-    seed: int
-
-    def __call__(self):
-        import gymnasium as gym
-        from stable_baselines3.common.monitor import Monitor
-
-        import vtg_gym  # noqa: F401
-        from vtg_gym.wrappers.add_noise import AddNoise
-
-        t = TASKS[self.task]
-        env = gym.make("vtg_gym/Drive-v0", town=t.town, vehicle=t.vehicle, traffic=t.traffic, weather="all",
-                       **self.options)
-        env = AddNoise(env, period_s=5.0, enabled=self.noise, seed=self.seed)
-        env = Monitor(env, info_keywords=("outcome",))
-        env.reset(seed=self.seed)
-        return env
+    return TaskEnv(cfg.task, cfg.env_options(), cfg.noise, cfg.seed + rank)
 
 
 def _atomic_save(model: Any, path: Path, cfg: RLConfig) -> None:

@@ -66,6 +66,9 @@ class DriveConfig:
         rendered) or ``camera+state`` (the camera Dict plus a ``state`` key).
     camera_enabled: render the front camera. False skips rendering and the ``image`` observation is
         all zeros: only for privileged agents (the expert) that do not look at it, to save time.
+    privileged_info: put the expert's inputs (route, ego state, other road users) into
+        ``info["privileged"]`` as plain arrays (``vtg_gym.envs.privileged_info``), so that an expert
+        outside the env's process (``SubprocVecEnv``, any wrapper stack) can act: ``ExpertAgent().act(obs, info)``.
     reward: reward weights.
     """
 
@@ -87,6 +90,7 @@ class DriveConfig:
     scenery_seed: int = 0
     observation: str = "camera"
     camera_enabled: bool = True
+    privileged_info: bool = False
     reward: RewardConfig = field(default_factory=RewardConfig)
 
     def __post_init__(self) -> None:

@@ -44,7 +44,8 @@ time_limit_extra_s`` (default 15 km/h and 20 s), like CARLA's benchmarks.
 positive), ``heading_error_rad``, ``collision`` (none/static/vehicle/pedestrian), ``command`` (int) and
 ``command_name``, ``town``, ``vehicle``, ``weather``, ``traffic``, ``time_s``, ``time_limit_s``,
 ``action_applied``, ``action_clipped``, and on the last step ``outcome`` (success, collision, timeout,
-off_route).
+off_route). With ``privileged_info=True``, also ``privileged``: the expert's inputs as plain arrays
+(``vtg_gym.envs.privileged_info``).
 
 **Seeding**: ``reset(seed=s)`` fixes the route, the weather (when sampled), the traffic and every random
 detail; the same seed and the same actions give bit-identical observations.
@@ -64,6 +65,8 @@ import numpy as np
 from gymnasium import spaces
 
 from vtg_gym.envs.config import DriveConfig
+from vtg_gym.envs.privileged_info import PRIVILEGED_KEY
+from vtg_gym.envs.privileged_info import encode as encode_privileged
 from vtg_gym.envs.reward import step_reward
 from vtg_gym.envs.state_obs import STATE_BOUND, STATE_SIZE, state_vector
 from vtg_gym.geometry import wrap_angle
@@ -140,6 +143,7 @@ class DriveEnv(gym.Env):
         self._chase: Camera | None = None
         self._warned_clip = False
         self.route: Route | None = None
+        self._episodes = 0
         self._last_image: np.ndarray | None = None
         self._blank: np.ndarray | None = None
 
@@ -164,6 +168,7 @@ class DriveEnv(gym.Env):
         self._s = 0.0
         self._t = 0.0
         self._steps = 0
+        self._episodes += 1
         self.time_limit_s = cfg.time_limit_s(self.route.length)
         state = self.world.ego_state()
         proj = self.route.project(state.position[:2], state.yaw, s_hint=0.0)
@@ -281,6 +286,8 @@ class DriveEnv(gym.Env):
         }
         if outcome is not None:
             info["outcome"] = outcome
+        if self.config.privileged_info:
+            info[PRIVILEGED_KEY] = encode_privileged(self.privileged(), self._episodes)
         return info
 
     # -- privileged access (for the expert and for analysis; agents must not use it) -------------

@@ -8,6 +8,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
+from vtg_gym.envs.privileged_info import PRIVILEGED_KEY, route_key, state_from_info
 from vtg_gym.expert.config import ExpertConfig
 from vtg_gym.expert.conflicts import corridor_hits, yield_limit
 from vtg_gym.expert.lateral import lookahead_distance, point_at, pure_pursuit_angle
@@ -17,6 +18,7 @@ from vtg_gym.expert.obstacles import NO_LIMIT, ObstacleLimit, combine, obstacle_
 from vtg_gym.expert.paths import arrival_times, ego_size, rollout, route_poses
 from vtg_gym.expert.plan import PlanConfig, expert_plan
 from vtg_gym.strict import check_keys
+from vtg_gym.town import load_town
 from vtg_gym.traffic.base import Obstacle
 from vtg_gym.world.collision import CollisionClass
 
@@ -41,8 +43,9 @@ class ExpertAgent:
     """Privileged autopilot: pure pursuit on the lane centre, PI speed control, curve slow-down,
     car following and stopping for pedestrians and vehicles in its path (see ``vtg_gym.expert``).
 
-    It reads ``env.unwrapped.privileged()``; ``act`` ignores the observation, so it does not need the
-    camera. ``ExpertAgent(**options)`` takes the fields of :class:`ExpertConfig` (or ``config=``).
+    It reads ``env.unwrapped.privileged()`` after ``reset(env)``, or, as a function of ``(obs, info)``,
+    ``info["privileged"]`` of an env made with ``privileged_info=True`` (any process, any wrappers: the two
+    give the same actions). ``act`` ignores the observation, so it does not need the camera. ``ExpertAgent(**options)`` takes the fields of :class:`ExpertConfig` (or ``config=``).
     """
 
     needs_camera = False
@@ -55,6 +58,7 @@ class ExpertAgent:
             config = ExpertConfig(**options)
         self.config = config
         self._env = None
+        self._episode = None
         self._route = None
         self._curvature = None
         self._speed: SpeedController | None = None
@@ -64,17 +68,27 @@ class ExpertAgent:
         self.last: ExpertDecision | None = None
         self._last_state = None
 
-    def reset(self, env: gym.Env) -> None:
+    def reset(self, env: gym.Env | None = None) -> None:
+        """Start an episode. ``reset(env)`` (after ``env.reset()``): read ``env.unwrapped.privileged()``
+        from now on. ``reset()``: forget the episode; ``act(obs, info)`` then reads ``info["privileged"]``
+        (an env made with ``privileged_info=True``) and notices new episodes by itself."""
+        self._env = None
+        self._episode = None
+        if env is None:
+            self._route = None
+            return
         base = env.unwrapped
         if not hasattr(base, "privileged"):
             raise TypeError(f"the expert needs a vtg_gym driving env with privileged(), got {type(base).__name__}")
         self._env = base
-        st = base.privileged()
+        self._start(base.privileged(), getattr(getattr(base, "town", None), "graph", None))
+
+    def _start(self, st, graph) -> None:
+        """Reset the per-episode state for the episode whose privileged state ``st`` is."""
         self._route = st.route
         self._curvature = route_curvature(st.route, self.config.curvature_window_m)
         cfg = self.config
         self._speed = SpeedController(st.vehicle, cfg.speed_kp_per_s, cfg.speed_ki_per_s2, cfg.integral_limit_m)
-        graph = getattr(getattr(base, "town", None), "graph", None)
         self._junctions = route_junctions(st.route, graph) if (cfg.junction_gate and graph is not None) else []
         self._size = ego_size(st.vehicle)
         k = np.maximum(self._curvature, 1e-6)
@@ -85,12 +99,29 @@ class ExpertAgent:
         self.last = None
         self._last_state = None
 
-    def act(self, obs: dict[str, Any] | None = None, info: dict[str, Any] | None = None) -> np.ndarray:
-        if self._env is None:
-            raise RuntimeError("call ExpertAgent.reset(env) after env.reset() before act()")
-        st = self._env.privileged()
-        if st.route is not self._route:  # the env was reset without telling us
-            self.reset(self._env)
+    def _state(self, info: dict[str, Any] | None):
+        """This step's privileged state: from the env given to ``reset``, else from ``info``."""
+        if self._env is not None:
+            st = self._env.privileged()
+            if st.route is not self._route:  # the env was reset without telling us
+                self._start(st, getattr(getattr(self._env, "town", None), "graph", None))
+            return st
+        if not isinstance(info, dict) or PRIVILEGED_KEY not in info:
+            got = "no info" if info is None else f"an info without {PRIVILEGED_KEY!r}"
+            raise RuntimeError(f"the expert needs its privileged inputs ({got}): call ExpertAgent.reset(env) after "
+                               "env.reset(), or pass act(obs, info) the info of an env made with privileged_info=True")
+        data = info[PRIVILEGED_KEY]
+        st = state_from_info(data)
+        episode = (data["episode"], route_key(data))
+        if episode != self._episode:
+            self._start(st, load_town(data["town"]).graph)
+            self._episode = episode
+        return st
+
+    def act(self, obs: Any = None, info: dict[str, Any] | None = None) -> np.ndarray:
+        """[steer, throttle, brake] for this step. ``obs`` is not looked at; ``info`` is read only when no
+        env was given to ``reset`` (then it must hold ``info["privileged"]``)."""
+        st = self._state(info)
         cfg, spec, ego, route = self.config, st.vehicle, st.ego, st.route
         v = float(ego.speed)
         fwd = np.array([np.cos(ego.yaw), np.sin(ego.yaw)])

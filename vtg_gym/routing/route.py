@@ -42,6 +42,7 @@ class Route:
             pieces.append(lane.points[lo:hi])
             lane_ids.append(np.full(max(hi - lo, 0), lane_id))
         self.lane_path = list(lane_path)
+        self.start_index, self.goal_index = start_index, goal_index
         self.xy = np.concatenate(pieces)
         self.lane_id = np.concatenate(lane_ids)
         if len(self.xy) < 2:

@@ -1,0 +1,35 @@
+"""The training env of a benchmark task, as a picklable factory (one per ``SubprocVecEnv`` worker)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+
+@dataclass
+class TaskEnv:
+    """``TaskEnv("TrainingConditions-Empty", {"observation": "state"}, noise=True, seed=0)()`` builds the
+    task's env (its town, vehicle and traffic, all five weathers) with the extra env ``options``, behind
+    AddNoise with the benchmark's 5 s period (``noise=False``: no perturbation) and a Monitor that logs
+    each episode's ``outcome``, and resets it with ``seed``."""
+
+    task: str
+    options: dict[str, Any] = field(default_factory=dict)
+    noise: bool = True
+    seed: int = 0
+
+    def __call__(self):
+        import gymnasium as gym
+        from stable_baselines3.common.monitor import Monitor
+
+        import vtg_gym  # noqa: F401
+        from vtg_gym.benchmark.tasks import TASKS
+        from vtg_gym.wrappers.add_noise import AddNoise
+
+        t = TASKS[self.task]
+        env = gym.make("vtg_gym/Drive-v0", town=t.town, vehicle=t.vehicle, traffic=t.traffic, weather="all",
+                       **self.options)
+        env = AddNoise(env, period_s=5.0, enabled=self.noise, seed=self.seed)
+        env = Monitor(env, info_keywords=("outcome",))
+        env.reset(seed=self.seed)
+        return env

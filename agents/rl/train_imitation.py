@@ -1,0 +1,237 @@
+"""Train imitation-library BC or DAgger on a benchmark task, labelled by the expert:
+``python -m agents.rl.train_imitation --method dagger --out runs/dagger_state``.
+
+Both learn a policy of the ``state`` observation (imitation 1.0.1's DAgger collector takes array
+observations only; camera BC goes through a Minari dataset, see ``vtg_gym.dataset.minari_labels``).
+The envs are the task's behind AddNoise (the benchmark's 5 s period) with ``privileged_info=True``,
+in a ``SubprocVecEnv``: the expert labels from each step's ``info["privileged"]``
+(:class:`vtg_gym.expert.sb3.ExpertPolicy` over :class:`~vtg_gym.expert.sb3.LatestInfos`). Every label
+is the expert's own un-noised action; AddNoise perturbs only what is applied.
+
+- ``--method bc``: the expert drives ``--expert-steps`` steps; BC trains on them (``--epochs``).
+- ``--method dagger``: imitation's ``DAggerTrainer`` over ``--rounds`` rounds of
+  ``expert_steps / rounds`` labelled steps each. Round 0 is driven by the expert; then the learner
+  drives a growing share of the steps (beta falls linearly to 0 in the last round), the expert labels
+  every one, and BC retrains on everything after each round (``--epochs``).
+
+The same ``--expert-steps`` gives both the same number of expert labels (whole episodes: a round or the
+BC collection ends with the episode that crosses its share). ``OUT`` gets ``policy.pt`` (an SB3
+``ActorCriticPolicy``: ``python -m vtg_gym.benchmark --agent sb3 --agent-kwargs '{"path": "OUT/policy.pt"}'``),
+``result.json`` (labels, rounds, wall time), ``config.json`` and ``log/`` (imitation's CSV and
+TensorBoard logs: ``tensorboard --logdir OUT/log``); BC's demonstrations in ``demos/``,
+DAgger's rounds in ``dagger/`` (``progress.pt``: the policy after the last finished round). ``--resume``
+continues an interrupted run: BC reuses its saved demonstrations, DAgger its finished rounds and the
+current round's finished episodes (the BC optimiser starts afresh).
+Needs the ``rl`` extra (imitation).
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Literal
+
+import numpy as np
+
+from agents.dataclass_cli import as_dict, parse
+from agents.rl.envs import TaskEnv
+from vtg_gym.benchmark.tasks import TASKS
+
+#: The env options of the learned policy (what the benchmark builds for it; no privileged info).
+POLICY_ENV_OPTIONS = {"observation": "state"}
+
+
+@dataclass
+class ILConfig:
+    """Train imitation BC or DAgger (expert labels) on the state observation of one benchmark task."""
+
+    out: str
+    """Run directory: policy.pt, result.json, config.json, demos/ or dagger/."""
+    method: Literal["bc", "dagger"] = "dagger"
+    """bc: expert demonstrations only; dagger: the learner drives more and more, the expert labels."""
+    task: str = field(default="TrainingConditions-Empty", metadata={"choices": lambda: list(TASKS)})
+    """Benchmark task whose town, vehicle and traffic the agent trains in (all five weathers)."""
+    expert_steps: int = 20_000
+    """Expert-labelled env steps in all (15 per simulated second), over every DAgger round."""
+    rounds: int = 5
+    """DAgger rounds (--method dagger): expert_steps / rounds labels each."""
+    epochs: int = 10
+    """BC epochs over all the labels so far: at the end (bc) or after each round (dagger)."""
+    batch_size: int = 256
+    """BC minibatch size [transitions]."""
+    lr: float = 1e-3
+    """Adam learning rate of BC."""
+    net_arch: tuple[int, ...] = (256, 256)
+    """Hidden layer widths of the policy MLP."""
+    n_envs: int = 2
+    """Parallel envs (SubprocVecEnv, one process each)."""
+    noise: bool = True
+    """AddNoise steering perturbations while collecting (the benchmark's 5 s period)."""
+    seed: int = 0
+    """Seed of the envs, the DAgger coin flips, the weights and the batches."""
+    resume: bool = False
+    """Continue an interrupted run in OUT."""
+
+    def __post_init__(self) -> None:
+        if self.task not in TASKS:
+            raise ValueError(f"unknown --task {self.task!r}; valid: {', '.join(TASKS)}")
+        for name in ("expert_steps", "rounds", "epochs", "batch_size", "n_envs"):
+            if getattr(self, name) < 1:
+                raise ValueError(f"--{name.replace('_', '-')} must be >= 1, got {getattr(self, name)}")
+        if not self.net_arch or min(self.net_arch) < 1:
+            raise ValueError(f"--net-arch needs positive layer widths, got {self.net_arch}")
+        if self.method == "dagger" and self.expert_steps < self.rounds:
+            raise ValueError(f"--expert-steps ({self.expert_steps}) must be at least --rounds ({self.rounds})")
+
+
+def make_venv(cfg: ILConfig):
+    """The training VecEnv: the task's envs with ``privileged_info=True``, their infos kept for the expert."""
+    from stable_baselines3.common.vec_env import SubprocVecEnv
+
+    from vtg_gym.expert.sb3 import LatestInfos
+
+    options = {**POLICY_ENV_OPTIONS, "privileged_info": True}
+    venv = SubprocVecEnv([TaskEnv(cfg.task, options, cfg.noise, cfg.seed + i) for i in range(cfg.n_envs)])
+    return LatestInfos(venv)
+
+
+def logger(out: Path):
+    """imitation's logger, writing CSV and TensorBoard logs to ``OUT/log`` (nothing to stdout)."""
+    from imitation.util import logger as imit_logger
+
+    return imit_logger.configure(str(out / "log"), ["csv", "tensorboard"])
+
+
+def bc_trainer(cfg: ILConfig, venv, out: Path, demonstrations=None):
+    """imitation's ``BC`` with an MLP ``ActorCriticPolicy`` of ``cfg.net_arch``."""
+    from imitation.algorithms import bc
+    from stable_baselines3.common.policies import ActorCriticPolicy
+    import torch
+
+    torch.manual_seed(cfg.seed)
+    policy = ActorCriticPolicy(venv.observation_space, venv.action_space, lambda _: cfg.lr,
+                               net_arch=list(cfg.net_arch))
+    return bc.BC(observation_space=venv.observation_space, action_space=venv.action_space, policy=policy,
+                 demonstrations=demonstrations, batch_size=cfg.batch_size, rng=np.random.default_rng(cfg.seed),
+                 custom_logger=logger(out))
+
+
+def drive_until(step, venv_step_obs, labels_needed: int, n_envs: int) -> int:
+    """Call ``obs = step(obs)`` until the episodes that have ended hold ``labels_needed`` steps;
+    returns how many they hold."""
+    obs, lengths, done_steps = venv_step_obs, np.zeros(n_envs, int), 0
+    while done_steps < labels_needed:
+        obs, dones = step(obs)
+        lengths += 1
+        done_steps += int(lengths[dones].sum())
+        lengths[dones] = 0
+    return done_steps
+
+
+def train_bc(cfg: ILConfig, out: Path) -> dict:
+    from imitation.data import rollout, serialize
+
+    from vtg_gym.expert.sb3 import ExpertPolicy
+
+    venv = make_venv(cfg)
+    try:
+        demos_dir = out / "demos"
+        if cfg.resume and demos_dir.exists():
+            trajs = list(serialize.load(demos_dir))
+            print(f"bc: {sum(len(t) for t in trajs)} expert steps from {demos_dir}")
+        else:
+            venv.seed(cfg.seed)
+            trajs = rollout.generate_trajectories(ExpertPolicy(venv), venv,
+                                                  rollout.make_sample_until(min_timesteps=cfg.expert_steps),
+                                                  rng=np.random.default_rng(cfg.seed))
+            serialize.save(demos_dir, trajs)
+        labels = sum(len(t) for t in trajs)
+        trainer = bc_trainer(cfg, venv, out, rollout.flatten_trajectories(trajs))
+        trainer.train(n_epochs=cfg.epochs, progress_bar=False, log_interval=10**9)
+        trainer.policy.save(str(out / "policy.pt"))
+        return {"expert_labels": labels, "episodes": len(trajs),
+                "successes": sum(t.infos is not None and t.infos[-1].get("outcome") == "success" for t in trajs)}
+    finally:
+        venv.close()
+
+
+def train_dagger(cfg: ILConfig, out: Path) -> dict:
+    import torch
+    from imitation.algorithms import dagger
+
+    from vtg_gym.expert.sb3 import ExpertPolicy
+
+    venv = make_venv(cfg)
+    scratch = out / "dagger"
+    progress = scratch / "progress.pt"  # our own snapshot: imitation's pickles the trainer (weights_only fails)
+    try:
+        trainer = dagger.DAggerTrainer(venv=venv, scratch_dir=scratch, rng=np.random.default_rng(cfg.seed),
+                                       beta_schedule=dagger.LinearBetaSchedule(max(cfg.rounds - 1, 1)),
+                                       bc_trainer=bc_trainer(cfg, venv, out), custom_logger=logger(out))
+        if cfg.resume and progress.exists():
+            saved = torch.load(progress, weights_only=True)
+            trainer.policy.load_state_dict(saved["policy"])
+            trainer.round_num = int(saved["round"])  # the demos of rounds before it are on disk
+            print(f"dagger: resumed at round {trainer.round_num} from {scratch}")
+        per_round = cfg.expert_steps // cfg.rounds
+        while trainer.round_num < cfg.rounds:
+            r = trainer.round_num
+            have = _round_labels(trainer, r)
+            if have < per_round:
+                venv.seed(cfg.seed + 1000 * r)  # each round its own routes (seeds of its first episodes)
+                trainer.rng = np.random.default_rng([cfg.seed, r])  # the round's coin flips: the same on resume
+                collector = trainer.create_trajectory_collector()
+                expert = ExpertPolicy(collector)
+
+                def step(obs):
+                    actions, _ = expert.predict(obs)
+                    obs, _, dones, _ = collector.step(actions)
+                    return obs, dones
+
+                drive_until(step, collector.reset(), per_round - have, cfg.n_envs)
+            trainer.extend_and_update(dict(n_epochs=cfg.epochs, progress_bar=False, log_interval=10**9))
+            tmp = progress.with_suffix(".tmp")
+            torch.save({"round": trainer.round_num, "policy": trainer.policy.state_dict()}, tmp)
+            tmp.replace(progress)
+            print(f"dagger: round {r} done (beta {trainer.beta_schedule(r):.2f}, "
+                  f"{_round_labels(trainer, r)} labels)", flush=True)
+        trainer.policy.save(str(out / "policy.pt"))
+        rounds = [_round_labels(trainer, r) for r in range(cfg.rounds)]
+        return {"expert_labels": int(sum(rounds)), "labels_per_round": rounds}
+    finally:
+        venv.close()
+
+
+def _round_labels(trainer, round_num: int) -> int:
+    """Steps in the episodes the trainer saved for ``round_num``."""
+    from imitation.data import serialize
+
+    paths = sorted(trainer._demo_dir_path_for_round(round_num).glob("*.npz"))
+    return int(sum(len(t) for p in paths for t in serialize.load(p)))
+
+
+def train(cfg: ILConfig) -> Path:
+    """Train (or resume) and return the path of policy.pt."""
+    out = Path(cfg.out)
+    if out.exists() and any(out.iterdir()) and not cfg.resume:
+        raise FileExistsError(f"{out} is not empty: pass --resume to continue that run, or another --out")
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "config.json").write_text(json.dumps(as_dict(cfg), indent=2))
+    t0 = time.time()
+    result = (train_bc if cfg.method == "bc" else train_dagger)(cfg, out)
+    result.update(method=cfg.method, task=cfg.task, wall_s=round(time.time() - t0, 1),
+                  env_options=POLICY_ENV_OPTIONS)
+    (out / "result.json").write_text(json.dumps(result, indent=2))
+    print(f"{cfg.method} on {cfg.task}: {result['expert_labels']} expert labels in {result['wall_s']} s; "
+          f"{out / 'policy.pt'}")
+    return out / "policy.pt"
+
+
+def main(argv: list[str] | None = None) -> None:
+    train(parse(ILConfig, argv, prog="python -m agents.rl.train_imitation"))
+
+
+if __name__ == "__main__":
+    main()

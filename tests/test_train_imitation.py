@@ -1,0 +1,83 @@
+"""agents.rl.train_imitation: imitation's BC and DAgger with the expert labelling from info under a
+SubprocVecEnv; the labels are the expert's un-noised actions; runs resume; the policy drives
+through --agent sb3."""
+
+import json
+
+import numpy as np
+import pytest
+
+import agents.rl.train_imitation as ti
+from vtg_gym.sb3_agent import SB3Agent
+
+
+@pytest.fixture
+def short_routes(monkeypatch):
+    """Short routes (60-100 m), so that a few hundred steps are several whole episodes."""
+    monkeypatch.setattr(ti, "POLICY_ENV_OPTIONS", {"observation": "state", "route_length_m": (60.0, 100.0)})
+
+
+def _demos(path):
+    from imitation.data import serialize
+
+    return [t for p in sorted(path.glob("*.npz")) for t in serialize.load(p)]
+
+
+def test_dagger_labels_are_the_experts_unnoised_actions_and_a_run_resumes(tmp_path, short_routes, capsys):
+    out = tmp_path / "dagger"
+    args = ["--out", str(out), "--method", "dagger", "--expert-steps", "400", "--rounds", "2", "--epochs", "1",
+            "--n-envs", "2"]
+    ti.main(args)
+    result = json.loads((out / "result.json").read_text())
+    assert result["method"] == "dagger" and len(result["labels_per_round"]) == 2
+    assert min(result["labels_per_round"]) >= 200 and result["expert_labels"] == sum(result["labels_per_round"])
+
+    # Round 0: the expert drives (beta 1); every label is what it intended, and while AddNoise perturbs
+    # the steering the label is not what was applied.
+    round0 = _demos(out / "dagger" / "demos" / "round-000")
+    acts = np.concatenate([t.acts for t in round0])
+    intended = np.stack([i["action_intended"] for t in round0 for i in t.infos])
+    applied = np.stack([i["action_applied"] for t in round0 for i in t.infos])
+    noisy = np.array([i["noise_active"] for t in round0 for i in t.infos])
+    np.testing.assert_array_equal(acts, intended)
+    assert noisy.sum() > 5 and np.all(np.abs(applied[noisy, 0] - acts[noisy, 0]) > 1e-4)
+    np.testing.assert_array_equal(applied[~noisy], acts[~noisy])
+    assert "privileged" not in round0[0].infos[0], "LatestInfos keeps the expert's inputs out of saved demos"
+    # Round 1: the learner drives (beta 0), the expert still labels: labels differ from what was driven.
+    round1 = _demos(out / "dagger" / "demos" / "round-001")
+    acts1 = np.concatenate([t.acts for t in round1])
+    intended1 = np.stack([i["action_intended"] for t in round1 for i in t.infos])
+    assert np.mean(np.any(np.abs(acts1 - intended1) > 1e-3, axis=1)) > 0.5
+
+    # Resume with one more round: rounds 0 and 1 stay as they are, round 2 is added.
+    before = sorted(p.name for p in (out / "dagger" / "demos").rglob("*.npz"))
+    ti.main(args[:args.index("--rounds")] + ["--rounds", "3", "--epochs", "1", "--n-envs", "2", "--resume"])
+    assert "resumed at round 2" in capsys.readouterr().out
+    after = sorted(p.name for p in (out / "dagger" / "demos").rglob("*.npz"))
+    assert set(before) < set(after) and len(json.loads((out / "result.json").read_text())["labels_per_round"]) == 3
+
+    agent = SB3Agent(str(out / "policy.pt"))
+    assert agent.env_options["observation"] == "state"
+
+
+def test_bc_reuses_its_demonstrations_on_resume_and_refuses_a_used_out(tmp_path, short_routes):
+    out = tmp_path / "bc"
+    args = ["--out", str(out), "--method", "bc", "--expert-steps", "200", "--epochs", "1", "--n-envs", "1"]
+    ti.main(args)
+    result = json.loads((out / "result.json").read_text())
+    assert result["expert_labels"] >= 200 and result["successes"] == result["episodes"]
+    demos = sorted(p.stat().st_mtime_ns for p in (out / "demos").rglob("*"))
+    with pytest.raises(FileExistsError, match="--resume"):
+        ti.main(args)
+    ti.main(args + ["--resume"])
+    assert sorted(p.stat().st_mtime_ns for p in (out / "demos").rglob("*")) == demos
+    assert json.loads((out / "result.json").read_text())["expert_labels"] == result["expert_labels"]
+
+
+def test_bad_options_are_clear():
+    with pytest.raises(ValueError, match="--rounds must be >= 1"):
+        ti.ILConfig(out="x", rounds=0)
+    with pytest.raises(ValueError, match="valid: TrainingConditions-Empty"):
+        ti.ILConfig(out="x", task="Nowhere")
+    with pytest.raises(ValueError, match="at least --rounds"):
+        ti.ILConfig(out="x", expert_steps=3, rounds=5)
