@@ -39,3 +39,30 @@ def test_bench_rl_prints_its_ratios(capsys):
     lines = capsys.readouterr().out.strip().splitlines()
     assert re.fullmatch(r"state vs camera: \d+\.\d\dx", lines[2])
     assert re.fullmatch(r"SubprocVecEnv 2 vs 1: \d+\.\d\dx", lines[-1])
+
+
+def test_rl_table_benchmarks_a_row_and_reports_its_training_cost(tmp_path):
+    from experiments.rl_table import main as rl_table
+
+    run = tmp_path / "ppo"
+    main(["--out", str(run), "--n-envs", "1", "--timesteps", "64", "--algo-kwargs",
+          json.dumps({"n_steps": 32, "batch_size": 32, "n_epochs": 1})])
+    out = tmp_path / "table"
+    assert rl_table(["--row", f"tiny_ppo={run / 'model.zip'}", "--tasks", "TrainingConditions-Empty",
+                     "--episodes-per-task", "1", "--workers", "1", "--runs", str(tmp_path / "runs"),
+                     "--out", str(out), "--quiet"]) == 0
+    text = (out / "table.md").read_text()
+    row = next(line for line in text.splitlines() if line.startswith("| tiny_ppo | sb3 ppo on TrainingConditions-Empty"))
+    assert row.split("|")[3].strip() == "64"  # env steps, from the run's TensorBoard log
+    assert not (out / "learning_curves.png").exists()  # 64 steps: no episode ended, no return logged yet
+    from torch.utils.tensorboard import SummaryWriter
+
+    from experiments.rl_table import plot_curves
+
+    with SummaryWriter(str(run / "tb" / "more")) as w:
+        for step, value in ((64, -10.0), (128, 5.0)):
+            w.add_scalar("rollout/ep_rew_mean", value, step)
+    assert plot_curves({"tiny_ppo": run / "model.zip"}, tmp_path / "curves.png")
+    assert (tmp_path / "curves.png").stat().st_size > 1000
+    assert json.loads((out / "tiny_ppo" / "results.json").read_text())["TrainingConditions-Empty"]["episodes"] == 1
+    assert rl_table(["--row", "x=/nonexistent/model.zip"]) == 2
