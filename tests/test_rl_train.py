@@ -66,3 +66,32 @@ def test_rl_table_benchmarks_a_row_and_reports_its_training_cost(tmp_path):
     assert (tmp_path / "curves.png").stat().st_size > 1000
     assert json.loads((out / "tiny_ppo" / "results.json").read_text())["TrainingConditions-Empty"]["episodes"] == 1
     assert rl_table(["--row", "x=/nonexistent/model.zip"]) == 2
+
+
+def test_init_from_loads_a_model_or_a_policy_file_and_refuses_a_network_that_does_not_fit(tmp_path):
+    import gymnasium as gym
+    import torch
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.policies import ActorCriticPolicy
+
+    import vtg_gym  # noqa: F401
+    from agents.rl.train_sb3 import init_weights
+
+    env = gym.make("vtg_gym/Drive-v0", observation="state")
+    source = ActorCriticPolicy(env.observation_space, env.action_space, lambda _: 1e-3, net_arch=[16, 16])
+    policy_file = tmp_path / "bc_policy.pt"
+    source.save(str(policy_file))  # how imitation's bc.policy.save writes it
+    model = PPO("MlpPolicy", env, policy_kwargs={"net_arch": [16, 16]}, n_steps=32, seed=1)
+    init_weights(model, policy_file)
+    for k, v in source.state_dict().items():
+        torch.testing.assert_close(model.policy.state_dict()[k], v)
+    model.save(tmp_path / "ppo.zip")
+    other = PPO("MlpPolicy", env, policy_kwargs={"net_arch": [16, 16]}, n_steps=32, seed=2)
+    init_weights(other, tmp_path / "ppo.zip")
+    torch.testing.assert_close(other.policy.state_dict()["action_net.weight"], source.state_dict()["action_net.weight"])
+    wider = PPO("MlpPolicy", env, policy_kwargs={"net_arch": [32, 32]}, n_steps=32)
+    with pytest.raises(ValueError, match="does not fit"):
+        init_weights(wider, policy_file)
+    with pytest.raises(ValueError, match="--init-from: no file"):
+        RLConfig(out="x", init_from=str(tmp_path / "missing.zip"))
+    env.close()

@@ -54,6 +54,9 @@ class RLConfig:
     """Write last.zip every this many env steps."""
     resume: bool = False
     """Continue from OUT/last.zip."""
+    init_from: str = ""
+    """Start from the weights of this saved model (an SB3 zip, e.g. a run on an easier task) or
+    SB3/imitation policy file (e.g. BC's policy.pt, for BC -> PPO); its network must match --algo-kwargs'."""
     device: str = "cpu"
     """torch device of the policy."""
     algo_kwargs: str = "{}"
@@ -70,6 +73,10 @@ class RLConfig:
             raise ValueError(f"--algo-kwargs is not JSON: {e}") from e
         if not isinstance(kwargs, dict):
             raise ValueError(f"--algo-kwargs must be a JSON object, got {self.algo_kwargs!r}")
+        if self.init_from and not Path(self.init_from).is_file():
+            raise ValueError(f"--init-from: no file {self.init_from!r}")
+        if self.init_from and self.resume:
+            raise ValueError("--init-from starts a new run; --resume continues one: pass one of them")
         for name in ("timesteps", "n_envs", "checkpoint_every"):
             if getattr(self, name) < 1:
                 raise ValueError(f"--{name.replace('_', '-')} must be >= 1, got {getattr(self, name)}")
@@ -85,6 +92,18 @@ class RLConfig:
 def make_env(cfg: RLConfig, rank: int) -> TaskEnv:
     """A factory of the ``rank``-th training env (picklable for SubprocVecEnv)."""
     return TaskEnv(cfg.task, cfg.env_options(), cfg.noise, cfg.seed + rank)
+
+
+def init_weights(model: Any, path: Path) -> None:
+    """Load ``path``'s policy weights into ``model`` (see ``--init-from``); ValueError if they do not fit."""
+    from vtg_gym.sb3_agent import SB3Agent
+
+    source = SB3Agent(str(path)).policy
+    try:
+        model.policy.load_state_dict(source.state_dict())
+    except RuntimeError as e:
+        raise ValueError(f"--init-from {path}: its network does not fit this model's ({e}); "
+                         "pass the same net_arch in --algo-kwargs' policy_kwargs") from e
 
 
 def _atomic_save(model: Any, path: Path, cfg: RLConfig) -> None:
@@ -113,6 +132,8 @@ def train(cfg: RLConfig, progress: bool = True) -> Path:
     else:
         model = algo(policy, venv, seed=cfg.seed, device=cfg.device, tensorboard_log=str(out / "tb"), verbose=0,
                      **json.loads(cfg.algo_kwargs))
+        if cfg.init_from:
+            init_weights(model, Path(cfg.init_from))
 
     class Checkpoint(BaseCallback):
         def __init__(self):
