@@ -104,6 +104,12 @@ def test_benchmark_run_results_and_resume(tmp_path, capsys):
     rows = list(csv.DictReader(open(out / "episodes.csv")))
     assert [r["weather"] for r in rows] == ["clear_day", "foggy_day"] and all(r["outcome"] == "success" for r in rows)
     assert "New Vehicle" in capsys.readouterr().out
+    # AddNoise in the benchmark: a perturbation every 5 s (75 steps at 15 Hz), the first at 5 s. The trace
+    # holds the info the agent saw before each step, so step i's noise is at trace index i + 1.
+    for path in sorted((out / "episodes").rglob("*.json")):
+        noise = np.array(json.loads(path.read_text())["trace"]["noise"])
+        onsets = np.flatnonzero(np.diff(np.concatenate([[0], noise.astype(int)])) == 1) - 1
+        assert len(onsets) >= 2 and list(onsets) == [75 * (k + 1) for k in range(len(onsets))], onsets
     again = run_benchmark(out, cfg, workers=1, progress=False)
     assert again["episodes_run"] == 0 and again["results"] == run["results"]  # never run twice
     with pytest.raises(BenchmarkError, match="other options"):

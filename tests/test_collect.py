@@ -39,6 +39,9 @@ def test_recorded_fields_and_attributes(small):
         a = ep.attrs
         assert (a["town"], a["vehicle"], a["traffic"], a["weather"], a["noise"]) == ("Town01", "car", "empty", weather, True)
         assert a["outcome"] == "success" and a["steps"] == len(ep) and a["noise_events"] >= 1
+        # AddNoise while collecting: a perturbation every 6 s (90 steps at 15 Hz), the first at 6 s.
+        onsets = np.flatnonzero(np.diff(np.concatenate([[0], np.asarray(ep["noise"]).astype(int)])) == 1)
+        assert a["noise_period_s"] == 6.0 and list(onsets) == [90 * (k + 1) for k in range(len(onsets))], onsets
         assert ep["image"].shape == (len(ep), 24, 48, 3) and ep["image"].std() > 5  # rendered, not blank
         assert ep.final["image"].shape == (24, 48, 3)
         assert np.all(np.diff(ep["time"]) > 0) and np.all(ep["collision"] == 0)

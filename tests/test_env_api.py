@@ -68,6 +68,27 @@ def test_bad_actions_raise_value_error(env, bad, fragment):
         env.step(bad)
 
 
+def test_the_clipping_warning_comes_once_per_env():
+    import warnings
+
+    def clipped_warnings(e, steps):
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            for _ in range(steps):
+                e.step(np.array([2.0, 0.5, 0.0]))
+        return [w for w in caught if "clipped" in str(w.message)]
+
+    envs = [gym.make("vtg_gym/Drive-v0", observation="state") for _ in range(2)]
+    for e in envs:
+        e.reset(seed=0)
+    assert len(clipped_warnings(envs[0], 3)) == 1
+    envs[0].reset(seed=1)
+    assert len(clipped_warnings(envs[0], 2)) == 0  # once per env, not once per episode
+    assert len(clipped_warnings(envs[1], 2)) == 1  # another env warns for itself
+    for e in envs:
+        e.close()
+
+
 def test_out_of_range_action_is_clipped_and_reported(env):
     env.reset(seed=6)
     with pytest.warns(UserWarning, match="clipped"):

@@ -127,3 +127,32 @@ def test_noise_reaches_the_vehicle():
         assert max(abs(r) for a, r in yaw_rates[:29]) < 0.05  # nothing before the first perturbation
     finally:
         env.close()
+
+
+def test_unseeded_reset_draws_new_noise_from_the_first_seed():
+    a = AddNoise(RecordingEnv(), period_s=2.0)
+    b = AddNoise(RecordingEnv(), period_s=2.0)
+    episodes = []
+    for env in (a, b):
+        run(env, 200, seed=5)
+        first = list(env.events)
+        env.reset()  # no seed: the stream goes on
+        for _ in range(200):
+            env.step(np.array([0.1, 0.4, 0.0], np.float32))
+        episodes.append((first, list(env.events)))
+    assert episodes[0] == episodes[1]  # the same first seed, the same later episodes
+    assert episodes[0][0] != episodes[0][1]  # but a new episode is new noise
+
+
+def test_action_intended_is_the_whole_action_and_only_the_steering_is_perturbed():
+    env = AddNoise(RecordingEnv(), period_s=2.0)
+    env.reset(seed=1)
+    action = np.array([0.2, 0.6, 0.1], np.float32)
+    infos = [env.step(action)[4] for _ in range(120)]
+    on = [i for i in infos if i["noise_active"]]
+    assert on and len(on) < len(infos)
+    for i in infos:
+        np.testing.assert_array_equal(i["action_intended"], action)
+        sent = i["action_applied"]
+        assert sent[1] == action[1] and sent[2] == action[2]
+        assert (sent[0] != action[0]) == i["noise_active"]
