@@ -209,3 +209,35 @@ def test_fast_cpu_auto_follows_native_bf16(monkeypatch):
     assert TrainConfig(**base, fast_cpu=True).fast_cpu == "on"  # old run.json / checkpoint values
     with pytest.raises(ValueError, match="auto, on or off"):
         TrainConfig(**base, fast_cpu="fast")
+
+
+def test_sigterm_mid_epoch_keeps_the_progress_and_resume_goes_on_from_it():
+    """A background training run (SIGINT ignored there) stopped by SIGTERM saves last.pt where it was,
+    exits 130, and --resume continues from that step, not from 0 (time-based checkpoints on the way)."""
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    out = scratch_dir("sigterm")
+    args = [sys.executable, "-m", "agents.train", "--model", "cnn_fc", "--data", fixture_dataset(), "--out", str(out),
+            "--batch-size", "4", "--no-progress", "--input-height", str(H), "--input-width", str(W),
+            "--width-mult", "0.25", "--fc-widths", "16", "8", "--threads", "1", "--checkpoint-every-s", "0.2"]
+    proc = subprocess.Popen(args + ["--epochs", "50"], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_IGN))  # as under nohup ... &
+    deadline = time.monotonic() + 300
+    while not (out / "last.pt").exists() and proc.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.2)  # the first time-based checkpoint, written mid-epoch
+    assert proc.poll() is None, proc.stdout.read()
+    proc.send_signal(signal.SIGTERM)
+    text, _ = proc.communicate(timeout=120)
+    assert proc.returncode == 130, text
+    assert "interrupted: state saved" in text
+    done = read_checkpoint(out / "last.pt")["train"]["step"]
+    assert done > 0
+    resumed = subprocess.run(args + ["--epochs", "50", "--max-steps", str(done + 3), "--resume"], capture_output=True,
+                             text=True, timeout=300)
+    assert resumed.returncode == 0, resumed.stdout + resumed.stderr
+    assert read_checkpoint(out / "last.pt")["train"]["step"] == done + 3
+    steps = [int(r["step"]) for r in _rows(out / "steps.csv")]
+    assert steps == sorted(set(steps))
