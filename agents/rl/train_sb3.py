@@ -59,6 +59,9 @@ class RLConfig:
     SB3/imitation policy file (e.g. BC's policy.pt, for BC -> PPO); its network must match --algo-kwargs'."""
     device: str = "cpu"
     """torch device of the policy."""
+    threads: int = 1
+    """torch CPU threads of the learner (0: torch's default). 1 suits these small networks: more threads
+    compete with the env workers for the cores."""
     algo_kwargs: str = "{}"
     """JSON of the algorithm's own keyword arguments, e.g. '{"n_steps": 512, "learning_rate": 1e-4}'."""
 
@@ -77,6 +80,8 @@ class RLConfig:
             raise ValueError(f"--init-from: no file {self.init_from!r}")
         if self.init_from and self.resume:
             raise ValueError("--init-from starts a new run; --resume continues one: pass one of them")
+        if self.threads < 0:
+            raise ValueError(f"--threads must be >= 0, got {self.threads}")
         for name in ("timesteps", "n_envs", "checkpoint_every"):
             if getattr(self, name) < 1:
                 raise ValueError(f"--{name.replace('_', '-')} must be >= 1, got {getattr(self, name)}")
@@ -117,6 +122,10 @@ def train(cfg: RLConfig, progress: bool = True) -> Path:
     from stable_baselines3.common.callbacks import BaseCallback
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
+    if cfg.threads:
+        import torch
+
+        torch.set_num_threads(cfg.threads)
     out = Path(cfg.out)
     out.mkdir(parents=True, exist_ok=True)
     (out / "config.json").write_text(json.dumps(as_dict(cfg), indent=2))
