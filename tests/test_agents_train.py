@@ -241,3 +241,26 @@ def test_sigterm_mid_epoch_keeps_the_progress_and_resume_goes_on_from_it():
     assert read_checkpoint(out / "last.pt")["train"]["step"] == done + 3
     steps = [int(r["step"]) for r in _rows(out / "steps.csv")]
     assert steps == sorted(set(steps))
+
+
+def test_evaluate_cli_writes_metrics_that_match_its_predictions(capsys):
+    from agents.evaluate import Predictions, main as evaluate_main
+
+    out = scratch_dir("eval_run")
+    run_training(_cfg(out, epochs=1), tiny_config("vtgnet"), log=lambda *_: None)
+    ev = out / "eval"
+    assert evaluate_main(["--checkpoint", str(out / "best.pt"), "--data", fixture_dataset(), "--out", str(ev)]) == 0
+    assert "vtgnet on test" in capsys.readouterr().out
+    pred = Predictions.load(ev / "predictions.npz")
+    assert pred.trajectory.shape == pred.target.shape and pred.trajectory.shape[1:] == (22, 3)
+    ade = np.linalg.norm(pred.trajectory[..., :2] - pred.target[..., :2], axis=2).mean()
+    lines = (ev / "metrics.csv").read_text().splitlines()
+    header, overall = lines[0].split(","), lines[1].split(",")
+    assert overall[0] == "all" and float(overall[header.index("e_ad")]) == pytest.approx(ade, rel=1e-5)
+    assert int(overall[-1]) == len(pred.target)
+    # Errors: a control model has no open-loop trajectory metrics; a missing checkpoint is named.
+    cil = scratch_dir("eval_cilrs")
+    run_training(_cfg(cil, model="cilrs", epochs=1), tiny_config("cilrs"), log=lambda *_: None)
+    assert evaluate_main(["--checkpoint", str(cil / "best.pt"), "--data", fixture_dataset(), "--out", str(ev)]) == 2
+    assert "not a trajectory model" in capsys.readouterr().err
+    assert evaluate_main(["--checkpoint", str(cil / "nope.pt"), "--data", fixture_dataset(), "--out", str(ev)]) == 2
