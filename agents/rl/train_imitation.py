@@ -118,10 +118,10 @@ def bc_trainer(cfg: ILConfig, venv, out: Path, demonstrations=None):
                  custom_logger=logger(out))
 
 
-def drive_until(step, venv_step_obs, labels_needed: int, n_envs: int) -> int:
-    """Call ``obs = step(obs)`` until the episodes that have ended hold ``labels_needed`` steps;
-    returns how many they hold."""
-    obs, lengths, done_steps = venv_step_obs, np.zeros(n_envs, int), 0
+def drive_until(step, obs, labels_needed: int, n_envs: int) -> int:
+    """From the VecEnv observation ``obs``, call ``obs, dones = step(obs)`` until the episodes that have
+    ended hold ``labels_needed`` steps; returns how many they hold."""
+    lengths, done_steps = np.zeros(n_envs, int), 0
     while done_steps < labels_needed:
         obs, dones = step(obs)
         lengths += 1
