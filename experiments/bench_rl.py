@@ -1,7 +1,8 @@
 """RL env speed, as ratios measured in one run:
 
 1. env steps/s with ``observation="state"`` (nothing rendered) against the camera env (88 x 200);
-2. a 2-worker ``SubprocVecEnv`` of the state env against 1 worker (wall time: run it on idle cores).
+2. a 2-worker ``SubprocVecEnv`` of the state env against 1 worker (wall time: run it on idle cores);
+3. the state env with ``privileged_info=True`` (the expert's inputs in every info) against without.
 
     python -m experiments.bench_rl --steps 600 --traffic dynamic
 
@@ -82,6 +83,9 @@ def main(argv: list[str] | None = None) -> None:
     print(f"state, 1 env (DummyVecEnv)   : {one:7.1f} steps/s (wall)")
     print(f"state, 2 envs (SubprocVecEnv): {two:7.1f} steps/s (wall)")
     print(f"SubprocVecEnv 2 vs 1: {two / one:.2f}x")
+    priv = single_env_steps_per_s(args.steps, traffic=args.traffic, observation="state", privileged_info=True)
+    print(f"state env, privileged_info: {priv:7.1f} steps/s (CPU time)")
+    print(f"privileged_info on vs off: {priv / state:.2f}x")
 
 
 if __name__ == "__main__":

@@ -38,7 +38,8 @@ def test_bench_rl_prints_its_ratios(capsys):
     bench(["--steps", "20"])
     lines = capsys.readouterr().out.strip().splitlines()
     assert re.fullmatch(r"state vs camera: \d+\.\d\dx", lines[2])
-    assert re.fullmatch(r"SubprocVecEnv 2 vs 1: \d+\.\d\dx", lines[-1])
+    assert re.fullmatch(r"SubprocVecEnv 2 vs 1: \d+\.\d\dx", lines[-3])
+    assert re.fullmatch(r"privileged_info on vs off: \d+\.\d\dx", lines[-1])
 
 
 def test_rl_table_benchmarks_a_row_and_reports_its_training_cost(tmp_path):
