@@ -135,13 +135,16 @@ def test_unseeded_reset_draws_new_noise_from_the_first_seed():
     episodes = []
     for env in (a, b):
         run(env, 200, seed=5)
-        first = list(env.events)
-        env.reset()  # no seed: the stream goes on
-        for _ in range(200):
-            env.step(np.array([0.1, 0.4, 0.0], np.float32))
-        episodes.append((first, list(env.events)))
+        eps = [list(env.events)]
+        for _ in range(2):
+            env.reset()  # no seed: the stream goes on
+            for _ in range(200):
+                env.step(np.array([0.1, 0.4, 0.0], np.float32))
+            eps.append(list(env.events))
+        episodes.append(eps)
     assert episodes[0] == episodes[1]  # the same first seed, the same later episodes
-    assert episodes[0][0] != episodes[0][1]  # but a new episode is new noise
+    first, second, third = episodes[0]
+    assert first != second and second != third and first != third  # each new episode is new noise
 
 
 def test_action_intended_is_the_whole_action_and_only_the_steering_is_perturbed():
