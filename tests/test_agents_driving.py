@@ -72,3 +72,24 @@ def test_planner_equals_the_model_on_the_same_window():
     assert torch.allclose(out.trajectory, ref.trajectory, atol=1e-5)
     assert torch.allclose(out.attention, ref.attention, atol=1e-6)
     assert planner.features.encoded_frames == t_end + 1
+
+
+def test_straight_history_plans_from_the_frames_and_the_speed_alone():
+    """With straight_history the planner sees straight driving at the current speed, whatever the
+    vehicle really did: two drives with the same frames and final speed but different paths plan alike;
+    without it they differ."""
+    torch.manual_seed(0)
+    model = VTGNet(tiny_vtgnet_config()).eval()
+    from vtg_gym.dataset import load
+
+    raw = load(fixture_dataset())[0]
+    plans = {}
+    for straight in (False, True):
+        for wiggle in (0.0, 0.8):
+            planner = TrajectoryPlanner(model, straight_history=straight)
+            for t in range(31):
+                x, y = raw["position"][t, :2]
+                out = planner.step(raw["image"][t], x, y + wiggle * np.sin(t / 3.0), raw["yaw"][t], raw["speed"][t], 2)
+            plans[straight, wiggle] = out.trajectory
+    assert torch.allclose(plans[True, 0.0], plans[True, 0.8])
+    assert not torch.allclose(plans[False, 0.0], plans[False, 0.8], atol=1e-4)

@@ -35,13 +35,15 @@ class TrajectoryAgent:
     safe_stop_sigma_m: when > 0, a plan whose uncertainty exceeds it is not followed at speed: the
         vehicle brakes to a stop along it (at ``SAFE_STOP_DECEL_M_S2``) while the uncertainty stays
         above, and drives on when it falls below [m].
+    straight_history: windowed models only: feed straight driving at the current speed instead of the
+        observed past motion (see ``agents.driving.planner.TrajectoryPlanner``).
     """
 
     needs_camera = True
     SAFE_STOP_DECEL_M_S2 = 4.0
 
     def __init__(self, checkpoint: str = "", threads: int = 1, safe_stop_sigma_m: float = 0.0,
-                 release: str = "vtgnet"):
+                 release: str = "vtgnet", straight_history: bool = False):
         if safe_stop_sigma_m < 0:
             raise ValueError(f"safe_stop_sigma_m must be >= 0 (0: off), got {safe_stop_sigma_m}")
         self.safe_stop_sigma_m = float(safe_stop_sigma_m)
@@ -51,7 +53,7 @@ class TrajectoryAgent:
         self.model, doc = load_model(checkpoint)
         self.model_name = doc["model"]["name"]
         try:
-            self.planner = planner_for(self.model)
+            self.planner = planner_for(self.model, straight_history)
         except ValueError:
             raise ValueError(f"{checkpoint} holds {self.model_name!r}, not a trajectory model (use --agent cilrs)") from None
         self.tracker: TrajectoryTracker | None = None

@@ -21,8 +21,13 @@ from agents.trajectory.output import TrajectoryOutput
 
 
 class TrajectoryPlanner:
-    def __init__(self, model: torch.nn.Module):
+    """``straight_history=True`` feeds the model straight driving at the current speed instead of its
+    observed past motion (what ``--history-dropout`` trains on): the plan then rests on the frames and
+    the speed alone (a check of the copycat problem)."""
+
+    def __init__(self, model: torch.nn.Module, straight_history: bool = False):
         self.model = model.eval()
+        self.straight_history = bool(straight_history)
         cfg = model.config
         self.size = (cfg.input_height, cfg.input_width)
         self.features = RollingFeatureBuffer(self._encode)
@@ -43,6 +48,10 @@ class TrajectoryPlanner:
         self.motion.push(x, y, yaw, speed)
         feats = self.features.window(int(command)).unsqueeze(0)
         motions = torch.from_numpy(self.motion.window()).unsqueeze(0)
+        if self.straight_history:
+            from agents.train.tasks import straight_history
+
+            motions = straight_history(motions, torch.ones(1, dtype=torch.bool))
         return self.model.decode(int(command), feats, motions)
 
 
@@ -64,10 +73,11 @@ class FramePlannerDriver:
         return TrajectoryOutput(out.trajectory, None, None)
 
 
-def planner_for(model: torch.nn.Module) -> TrajectoryPlanner | FramePlannerDriver:
-    """The driving-time planner of a trajectory model: windowed (VTGNet, baselines) or single-frame."""
+def planner_for(model: torch.nn.Module, straight_history: bool = False) -> TrajectoryPlanner | FramePlannerDriver:
+    """The driving-time planner of a trajectory model: windowed (VTGNet, baselines) or single-frame
+    (which has no history: ``straight_history`` does not apply)."""
     if hasattr(model, "decode"):
-        return TrajectoryPlanner(model)
+        return TrajectoryPlanner(model, straight_history)
     if hasattr(model, "lane_head"):
         return FramePlannerDriver(model)
     raise ValueError(f"{type(model).__name__} is not a trajectory model")
