@@ -76,7 +76,10 @@ def training_cost(model_path: Path) -> dict:
             if pts:
                 wall += pts[-1][1] - float(f.name.split(".")[3])
         steps = fps[-1][0]
-        return {"trainer": f"sb3 {config.get('algo', '?')} on {config.get('task', '?')}", "env_steps": steps,
+        trainer = f"sb3 {config.get('algo', '?')} on {config.get('task', '?')}"
+        if config.get("init_from"):
+            trainer += f", started from {Path(config['init_from']).parent.name}/{Path(config['init_from']).name}"
+        return {"trainer": trainer, "env_steps": steps,
                 "expert_labels": 0, "wall_s": wall, "steps_per_s": steps / max(wall, 1e-9)}
     return {"trainer": "unknown (no result.json or TensorBoard log beside the model)"}
 
