@@ -17,14 +17,11 @@ from __future__ import annotations
 
 import argparse
 import json
-import shutil
 import sys
-import time
 from pathlib import Path
 
-from experiments.table4 import render
-from vtg_gym.benchmark.metrics import format_table
-from vtg_gym.benchmark.runner import BenchmarkConfig, run_benchmark
+from experiments.table4 import render, run_row
+from vtg_gym.benchmark.runner import BenchmarkConfig
 from vtg_gym.benchmark.tasks import TASKS
 
 
@@ -154,23 +151,15 @@ def main(argv: list[str] | None = None) -> int:
     for label, path in rows.items():
         cfg = BenchmarkConfig(agent="sb3", agent_kwargs={"path": str(path)}, tasks=tuple(args.tasks),
                               episodes_per_task=args.episodes_per_task, seed=args.seed)
-        run_dir = Path(args.runs) / label
-        t0 = time.perf_counter()
         try:
-            run = run_benchmark(run_dir, cfg, workers=args.workers, progress=not args.quiet)
+            results[label], walls[label] = run_row(label, cfg, args.runs, out, args.workers, not args.quiet)
         except KeyboardInterrupt:
             print("interrupted: rerun the same command to continue", file=sys.stderr)
             return 130
-        walls[label] = time.perf_counter() - t0 if run["episodes_run"] else 0.0
-        results[label] = run["results"]
         costs[label] = training_cost(path)
-        (out / label).mkdir(parents=True, exist_ok=True)
-        for name in ("results.json", "episodes.csv"):
-            shutil.copyfile(run_dir / name, out / label / name)
         (out / label / "run.json").write_text(json.dumps(
             {"model": _portable(path), "episodes_per_task": args.episodes_per_task, "seed": args.seed,
              "training_cost": costs[label], "wall_s_this_invocation": round(walls[label], 1)}, indent=2))
-        print(format_table(label, run["results"]))
     text = render(results, walls, args.episodes_per_task) + "\n" + cost_table(costs)
     if plot_curves(rows, out / "learning_curves.png"):
         text += "\n![learning curves](learning_curves.png)\n"

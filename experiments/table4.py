@@ -78,6 +78,22 @@ def render(results: dict[str, dict], walls: dict[str, float], episodes: int) -> 
     return "\n".join(lines)
 
 
+def run_row(label: str, cfg: BenchmarkConfig, runs: str | Path, out: Path, workers: int,
+            progress: bool) -> tuple[dict, float]:
+    """Run (or resume) one row's grid into ``RUNS/label``, copy its results.json and episodes.csv to
+    ``OUT/label`` and print its table; returns the results and this invocation's wall time [s] (0 when
+    every episode was already done). Ctrl-C propagates: a rerun continues."""
+    run_dir = Path(runs) / label
+    t0 = time.perf_counter()
+    run = run_benchmark(run_dir, cfg, workers=workers, progress=progress)
+    wall = time.perf_counter() - t0 if run["episodes_run"] else 0.0
+    (out / label).mkdir(parents=True, exist_ok=True)
+    for name in ("results.json", "episodes.csv"):
+        shutil.copyfile(run_dir / name, out / label / name)
+    print(format_table(label, run["results"]))
+    return run["results"], wall
+
+
 def parse_checkpoints(items: list[str]) -> dict[str, str]:
     out = {}
     for item in items:
@@ -115,21 +131,13 @@ def main(argv: list[str] | None = None) -> int:
         kwargs = {"checkpoint": checkpoints[agent]} if agent in checkpoints else {}
         cfg = BenchmarkConfig(agent=agent, agent_kwargs=kwargs, tasks=tuple(TASKS),
                               episodes_per_task=args.episodes_per_task, seed=args.seed)
-        run_dir = Path(args.runs) / agent
-        t0 = time.perf_counter()
         try:
-            run = run_benchmark(run_dir, cfg, workers=args.workers, progress=not args.quiet)
+            results[agent], walls[agent] = run_row(agent, cfg, args.runs, out, args.workers, not args.quiet)
         except KeyboardInterrupt:
             print("interrupted: rerun the same command to continue", file=sys.stderr)
             return 130
-        walls[agent] = time.perf_counter() - t0 if run["episodes_run"] else 0.0
-        results[agent] = run["results"]
-        (out / agent).mkdir(parents=True, exist_ok=True)
-        for name in ("results.json", "episodes.csv"):
-            shutil.copyfile(run_dir / name, out / agent / name)
         (out / agent / "run.json").write_text(json.dumps(
             {"benchmark": cfg.to_json(), "wall_s_this_invocation": round(walls[agent], 1)}, indent=2))
-        print(format_table(agent, run["results"]))
     text = render(results, walls, args.episodes_per_task)
     (out / "table4.md").write_text(text)
     print(text)
