@@ -41,3 +41,36 @@ def test_offline_study_scripts_write_tables_and_figures(capsys):
     capsys.readouterr()
     table2.main(argv)
     assert "== training" not in capsys.readouterr().out
+
+
+def test_lateral_response_bins_the_correction_and_compares_every_model(capsys):
+    import numpy as np
+    import torch
+
+    from agents.registry import get as get_model
+    from agents.train.checkpoint import save_checkpoint
+    from agents_helpers import tiny_config
+    from experiments.lateral_response import main, response_rows
+
+    x = np.linspace(-2.0, 2.0, 401)
+    whole, half = response_rows(x, x), response_rows(0.5 * x, x)
+    assert [r[2] for r in whole] == [r[2] for r in half] and sum(r[2] for r in whole) >= len(x)
+    assert all(abs(r[4] - 1.0) < 1e-9 and r[3] == 0.0 for r in whole)
+    assert all(abs(r[4] - 0.5) < 1e-9 for r in half) and half[-1][3] > half[0][3]
+
+    out = scratch_dir("lateral")
+    paths = {}
+    for name in ("vtgnet", "frame_planner"):
+        torch.manual_seed(0)
+        cfg = tiny_config(name)
+        paths[name] = save_checkpoint(out / f"{name}.pt", name, cfg, get_model(name).make(cfg).eval())
+    models = [f"vt={paths['vtgnet']}", f"fp={paths['frame_planner']}"]
+    assert main(["--model", *models, "--data", fixture_dataset(), "--split", "train", "--every", "2"]) == 0
+    text = capsys.readouterr().out
+    assert "| true abs(x) [m] | n | vt MAE | vt gain | fp MAE | fp gain |" in text
+    assert re.search(r"\n\| \d\.\d\d-\d\.\d\d \| \d+ \| \d+\.\d{3} \| -?\d+\.\d\d \| \d+\.\d{3} \| -?\d+\.\d\d \|", text)
+    assert main(["--model", f"fp={paths['frame_planner']}", "--data", fixture_dataset()]) == 2
+    assert "at least one windowed trajectory model" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        main(["--model", str(paths["vtgnet"]), "--data", fixture_dataset()])
+    assert "--model takes NAME=CHECKPOINT" in capsys.readouterr().err

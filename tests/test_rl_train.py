@@ -2,9 +2,10 @@
 
 import json
 
+import numpy as np
 import pytest
 
-from agents.rl.train_sb3 import RLConfig, main, train
+from agents.rl.train_sb3 import RLConfig, main, make_env, train
 from vtg_gym.sb3_agent import SB3Agent
 
 
@@ -26,6 +27,10 @@ def test_bad_options_are_clear():
         RLConfig(out="x", algo="dqn")
     with pytest.raises(ValueError, match="--algo-kwargs is not JSON"):
         RLConfig(out="x", algo_kwargs="{n_steps")
+    with pytest.raises(ValueError, match=r"--reward: unknown key\(s\) \['colision'\]; valid keys are .*'collision'"):
+        RLConfig(out="x", reward='{"colision": 200}')
+    with pytest.raises(ValueError, match="--reward must be a JSON object"):
+        RLConfig(out="x", reward="[200]")
     with pytest.raises(FileNotFoundError, match="no .*last.zip"):
         train(RLConfig(out="/nonexistent_dir_for_test/x", resume=True, n_envs=1))
 
@@ -96,3 +101,18 @@ def test_init_from_loads_a_model_or_a_policy_file_and_refuses_a_network_that_doe
     with pytest.raises(ValueError, match="--init-from: no file"):
         RLConfig(out="x", init_from=str(tmp_path / "missing.zip"))
     env.close()
+
+
+def test_reward_weights_shape_the_training_env_only():
+    """--reward replaces the training env's reward weights; the saved model's env options (what the
+    benchmark builds its env with) stay the observation's alone."""
+    dense_off = json.dumps({"progress_per_m": 0, "lane_offset_per_m": 0, "heading_per_rad": 0, "overspeed_per_m_s": 0})
+    cfg = RLConfig(out="x", n_envs=1, reward=dense_off)
+    assert cfg.env_options() == {"observation": "state"}
+    rewards = {}
+    for name, c in (("default", RLConfig(out="x", n_envs=1)), ("off", cfg)):
+        env = make_env(c, 0)()
+        rewards[name] = [env.step(np.array([0.0, 0.6, 0.0], np.float32))[1] for _ in range(30)]
+        env.close()
+    assert sum(rewards["default"]) > 0.5  # metres of progress
+    assert rewards["off"] == [0.0] * 30

@@ -64,6 +64,9 @@ class RLConfig:
     compete with the env workers for the cores."""
     algo_kwargs: str = "{}"
     """JSON of the algorithm's own keyword arguments, e.g. '{"n_steps": 512, "learning_rate": 1e-4}'."""
+    reward: str = "{}"
+    """JSON of reward weights that replace the env's defaults in training (fields of
+    vtg_gym.envs.config.RewardConfig, e.g. '{"collision": 200}'); the benchmark does not use rewards."""
 
     def __post_init__(self) -> None:
         if self.algo not in ALGOS:
@@ -76,6 +79,7 @@ class RLConfig:
             raise ValueError(f"--algo-kwargs is not JSON: {e}") from e
         if not isinstance(kwargs, dict):
             raise ValueError(f"--algo-kwargs must be a JSON object, got {self.algo_kwargs!r}")
+        self.reward_weights()  # raises on bad JSON or unknown fields
         if self.init_from and not Path(self.init_from).is_file():
             raise ValueError(f"--init-from: no file {self.init_from!r}")
         if self.init_from and self.resume:
@@ -94,9 +98,28 @@ class RLConfig:
         return opts
 
 
+    def reward_weights(self) -> dict[str, float]:
+        """``--reward`` as a dict, checked against RewardConfig's fields."""
+        from vtg_gym.envs.config import RewardConfig
+        from vtg_gym.strict import check_keys
+
+        try:
+            weights = json.loads(self.reward)
+        except json.JSONDecodeError as e:
+            raise ValueError(f"--reward is not JSON: {e}") from e
+        if not isinstance(weights, dict):
+            raise ValueError(f"--reward must be a JSON object, got {self.reward!r}")
+        check_keys(RewardConfig, weights, "--reward")
+        RewardConfig(**weights)
+        return weights
+
+
 def make_env(cfg: RLConfig, rank: int) -> TaskEnv:
-    """A factory of the ``rank``-th training env (picklable for SubprocVecEnv)."""
-    return TaskEnv(cfg.task, cfg.env_options(), cfg.noise, cfg.seed + rank)
+    """A factory of the ``rank``-th training env (picklable for SubprocVecEnv): the model's env options
+    plus the training-only reward weights."""
+    weights = cfg.reward_weights()
+    options = {**cfg.env_options(), **({"reward": weights} if weights else {})}
+    return TaskEnv(cfg.task, options, cfg.noise, cfg.seed + rank)
 
 
 def init_weights(model: Any, path: Path) -> None:
