@@ -93,3 +93,27 @@ def test_straight_history_plans_from_the_frames_and_the_speed_alone():
             plans[straight, wiggle] = out.trajectory
     assert torch.allclose(plans[True, 0.0], plans[True, 0.8])
     assert not torch.allclose(plans[False, 0.0], plans[False, 0.8], atol=1e-4)
+
+
+def test_current_frame_only_plans_from_the_latest_frame_alone():
+    """With current_frame_only (and straight_history) two drives that end on the same frame and speed
+    plan alike, whatever frames came before; without it the earlier frames change the plan."""
+    torch.manual_seed(0)
+    model = VTGNet(tiny_vtgnet_config(attention_gain=12.0)).eval()
+    # an untrained trunk maps every image to nearly the same features: use the images' channel means
+    model.encode = lambda branch, frames: frames.float().mean(dim=(2, 3)).repeat(1, 8) / 255.0
+    from vtg_gym.dataset import load
+
+    raw = load(fixture_dataset())[0]
+    rng = np.random.default_rng(0)
+    last = raw["image"][70]
+    histories = {"still": [last] * 23, "noise": [rng.integers(0, 256, last.shape, np.uint8) for _ in range(22)] + [last]}
+    plans = {}
+    for only in (False, True):
+        for name, frames in histories.items():
+            planner = TrajectoryPlanner(model, straight_history=True, current_frame_only=only)
+            for t, image in enumerate(frames):
+                out = planner.step(image, *raw["position"][t, :2], raw["yaw"][t], raw["speed"][70], 2)
+            plans[only, name] = out.trajectory
+    assert torch.equal(plans[True, "still"], plans[True, "noise"])
+    assert (plans[False, "still"] - plans[False, "noise"]).abs().max() > 1e-4

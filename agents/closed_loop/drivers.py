@@ -37,13 +37,14 @@ class TrajectoryAgent:
         above, and drives on when it falls below [m].
     straight_history: windowed models only: feed straight driving at the current speed instead of the
         observed past motion (see ``agents.driving.planner.TrajectoryPlanner``).
+    current_frame_only: windowed models only: the current frame's features in all 12 frame slots.
     """
 
     needs_camera = True
     SAFE_STOP_DECEL_M_S2 = 4.0
 
     def __init__(self, checkpoint: str = "", threads: int = 1, safe_stop_sigma_m: float = 0.0,
-                 release: str = "vtgnet", straight_history: bool = False):
+                 release: str = "vtgnet", straight_history: bool = False, current_frame_only: bool = False):
         if safe_stop_sigma_m < 0:
             raise ValueError(f"safe_stop_sigma_m must be >= 0 (0: off), got {safe_stop_sigma_m}")
         self.safe_stop_sigma_m = float(safe_stop_sigma_m)
@@ -53,7 +54,7 @@ class TrajectoryAgent:
         self.model, doc = load_model(checkpoint)
         self.model_name = doc["model"]["name"]
         try:
-            self.planner = planner_for(self.model, straight_history)
+            self.planner = planner_for(self.model, straight_history, current_frame_only)
         except ValueError:
             raise ValueError(f"{checkpoint} holds {self.model_name!r}, not a trajectory model (use --agent cilrs)") from None
         self.tracker: TrajectoryTracker | None = None

@@ -23,11 +23,14 @@ from agents.trajectory.output import TrajectoryOutput
 class TrajectoryPlanner:
     """``straight_history=True`` feeds the model straight driving at the current speed instead of its
     observed past motion (what ``--history-dropout`` trains on): the plan then rests on the frames and
-    the speed alone (a check of the copycat problem)."""
+    the speed alone (a check of the copycat problem). ``current_frame_only=True`` fills all 12 frame
+    slots with the current frame's features: with both, the model plans from the current frame and
+    speed alone, as the frame planner does (a check of what the past frames do in closed loop)."""
 
-    def __init__(self, model: torch.nn.Module, straight_history: bool = False):
+    def __init__(self, model: torch.nn.Module, straight_history: bool = False, current_frame_only: bool = False):
         self.model = model.eval()
         self.straight_history = bool(straight_history)
+        self.current_frame_only = bool(current_frame_only)
         cfg = model.config
         self.size = (cfg.input_height, cfg.input_width)
         self.features = RollingFeatureBuffer(self._encode)
@@ -47,6 +50,8 @@ class TrajectoryPlanner:
         self.features.push(frame)
         self.motion.push(x, y, yaw, speed)
         feats = self.features.window(int(command)).unsqueeze(0)
+        if self.current_frame_only:
+            feats = feats[:, -1:].expand_as(feats)
         motions = torch.from_numpy(self.motion.window()).unsqueeze(0)
         if self.straight_history:
             from agents.train.tasks import straight_history
@@ -73,11 +78,12 @@ class FramePlannerDriver:
         return TrajectoryOutput(out.trajectory, None, None)
 
 
-def planner_for(model: torch.nn.Module, straight_history: bool = False) -> TrajectoryPlanner | FramePlannerDriver:
+def planner_for(model: torch.nn.Module, straight_history: bool = False,
+                current_frame_only: bool = False) -> TrajectoryPlanner | FramePlannerDriver:
     """The driving-time planner of a trajectory model: windowed (VTGNet, baselines) or single-frame
-    (which has no history: ``straight_history`` does not apply)."""
+    (which has no history: ``straight_history`` and ``current_frame_only`` do not apply)."""
     if hasattr(model, "decode"):
-        return TrajectoryPlanner(model, straight_history)
+        return TrajectoryPlanner(model, straight_history, current_frame_only)
     if hasattr(model, "lane_head"):
         return FramePlannerDriver(model)
     raise ValueError(f"{type(model).__name__} is not a trajectory model")
