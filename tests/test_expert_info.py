@@ -68,6 +68,7 @@ def _in_process_actions(seed: int, steps: int) -> list[np.ndarray]:
     return actions
 
 
+@pytest.mark.slow
 def test_expert_from_info_under_subprocvecenv_equals_the_in_process_expert_step_for_step():
     from stable_baselines3.common.vec_env import SubprocVecEnv, VecMonitor
 

@@ -23,6 +23,7 @@ def _demos(path):
     return [t for p in sorted(path.glob("*.npz")) for t in serialize.load(p)]
 
 
+@pytest.mark.slow
 def test_dagger_labels_are_the_experts_unnoised_actions_and_a_run_resumes(tmp_path, short_routes, capsys):
     out = tmp_path / "dagger"
     args = ["--out", str(out), "--method", "dagger", "--expert-steps", "400", "--rounds", "2", "--epochs", "1",
