@@ -55,10 +55,13 @@ stage_fp_b() {  # the frame planner again, from fp_a's encoder, on everything
         --init-encoder "$M/fp_a/best.pt" "${SIZE[@]}" "${FRAME[@]}" --max-steps 2000
 }
 stage_vtgnet() {  # VTGNet: fp_b's frame encoder (it has seen the DAgger states), trunk frozen; the generators
-    # train on every step's plan. (From fp_a's encoder, 2000 steps, it reached the goal in 10/0/0/0/0/0%.)
+    # train on every step's plan, 2 epochs of random samples (--clip-len 1) with beta-NLL 1: with the
+    # paper's loss (beta 0) the model explains the recoveries away with a large sigma and plans 0.39 of
+    # them (experiments/lateral_response.py); that model crashed on every Train Empty episode.
     train "$M/vtgnet" --model vtgnet --data "$D/expert_a" "$D/expert_noisy" "$D/dagger_1" \
         --init-encoder "$M/fp_b/best.pt" --freeze-trunk "${SIZE[@]}" --batch-size 64 --lr 3e-4 \
-        --threads "$THREADS" --max-steps 4000 --patience 2 --zero-init-heads --history-dropout 0.5 --attention-gain 12
+        --threads "$THREADS" --epochs 2 --patience 2 --zero-init-heads --history-dropout 0.5 --attention-gain 12 \
+        --beta-nll 1 --clip-len 1
 }
 stage_cilrs() {  # CILRS: the noise-free steps of the expert's data only (the paper's CILRS), from fp_a's encoder
     train "$M/cilrs" --model cilrs --data "$D/expert_a" "$D/expert_noisy" --init-encoder "$M/fp_a/best.pt" \
