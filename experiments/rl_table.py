@@ -20,6 +20,7 @@ import json
 import sys
 from pathlib import Path
 
+from experiments.paths import portable
 from experiments.table4 import render, run_row
 from vtg_gym.benchmark.runner import BenchmarkConfig
 from vtg_gym.benchmark.tasks import TASKS
@@ -118,14 +119,6 @@ def plot_curves(rows: dict[str, Path], path: Path) -> bool:
     return True
 
 
-def _portable(path: Path) -> str:
-    """``path`` with the home directory as ``~`` (no machine paths in committed results)."""
-    try:
-        return "~/" + str(path.resolve().relative_to(Path.home()))
-    except ValueError:
-        return str(path)
-
-
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="python -m experiments.rl_table", description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -158,7 +151,7 @@ def main(argv: list[str] | None = None) -> int:
             return 130
         costs[label] = training_cost(path)
         (out / label / "run.json").write_text(json.dumps(
-            {"model": _portable(path), "episodes_per_task": args.episodes_per_task, "seed": args.seed,
+            {"model": portable(path), "episodes_per_task": args.episodes_per_task, "seed": args.seed,
              "training_cost": costs[label], "wall_s_this_invocation": round(walls[label], 1)}, indent=2))
     text = render(results, walls, args.episodes_per_task) + "\n" + cost_table(costs)
     if plot_curves(rows, out / "learning_curves.png"):

@@ -26,6 +26,8 @@ from pathlib import Path
 
 import numpy as np
 
+from experiments.paths import portable
+
 FAILURES = ("collision", "off_route")
 
 
@@ -157,7 +159,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--out", default="experiments/results/uncertainty", help="output directory")
     args = p.parse_args(argv)
     try:
-        doc: dict = {"run": args.run, "window_s": args.window_s, "quantile": args.quantile}
+        doc: dict = {"run": portable(args.run), "window_s": args.window_s, "quantile": args.quantile}
         if args.threshold > 0:
             doc["threshold_m"] = args.threshold
         else:
@@ -172,7 +174,7 @@ def main(argv: list[str] | None = None) -> int:
         base = load_episodes(args.run)
         doc["capture"] = capture(base, doc["threshold_m"], args.window_s)
         if args.safe_stop_run:
-            doc["safe_stop_run"] = args.safe_stop_run
+            doc["safe_stop_run"] = portable(args.safe_stop_run)
             doc["safe_stop"] = safe_stop_effect(base, load_episodes(args.safe_stop_run))
     except ValueError as e:
         print(f"error: {e}", file=sys.stderr)

@@ -76,3 +76,13 @@ def test_safe_stop_brakes_while_the_plan_is_uncertain():
                 assert a[1] == 0.0 and a[2] == 1.0
     finally:
         env.close()
+
+
+def test_committed_results_show_home_as_tilde():
+    from pathlib import Path
+
+    from experiments.paths import portable
+
+    assert portable(Path.home() / "vtg_runs" / "run") == "~/vtg_runs/run"
+    assert portable("~/vtg_runs/run") == "~/vtg_runs/run"
+    assert portable("/nonexistent_root_dir/run") == "/nonexistent_root_dir/run"
