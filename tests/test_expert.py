@@ -232,6 +232,8 @@ def test_junction_gate_waits_for_a_vehicle_inside_the_junction():
             spans = route_junctions(route, env.unwrapped.town.graph)
             if spans and spans[0].s_start > 40.0:
                 break
+        else:
+            raise AssertionError("no route in 50 seeds reaches a junction more than 40 m after its start")
         span = spans[0]
         s_front = span.s_start - 20.0
         crossing = Obstacle(CollisionClass.VEHICLE, tuple(span.centre), float(route.yaw[route.index_at(span.s_start)]) + 1.4,
@@ -260,6 +262,8 @@ def test_expert_counter_steers_the_strongest_perturbation_within_the_kerbs_and_s
             r = env.unwrapped.route
             if np.ptp(r.yaw[r.s < 150.0]) < 0.02:
                 break
+        else:
+            raise AssertionError("no route in 300 seeds runs straight for its first 150 m")
         agent = ExpertAgent()
         agent.reset(env)
         t0, dur, steer, offsets = 8.0, 1.0, [], []
