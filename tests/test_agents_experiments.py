@@ -74,3 +74,17 @@ def test_lateral_response_bins_the_correction_and_compares_every_model(capsys):
     with pytest.raises(SystemExit):
         main(["--model", str(paths["vtgnet"]), "--data", fixture_dataset()])
     assert "--model takes NAME=CHECKPOINT" in capsys.readouterr().err
+
+
+def test_the_paper_ordering_report_says_whether_it_holds():
+    from experiments.table2 import ordering_report
+
+    paper = {"VTGNet": 0.4, "CNNState-FC": 0.6, "CNN-LSTM": 0.8, "CNN-FC": 1.0}
+    overall = {k: {"e_ad": v, "e_fd": 2 * v} for k, v in paper.items()}
+    assert ordering_report(overall).splitlines() == [
+        "- e_ad: paper's ordering holds (measured: VTGNet < CNNState-FC < CNN-LSTM < CNN-FC)",
+        "- e_fd: paper's ordering holds (measured: VTGNet < CNNState-FC < CNN-LSTM < CNN-FC)"]
+    overall["VTGNet"]["e_fd"] = 5.0  # worst on E_fd only
+    lines = ordering_report(overall).splitlines()
+    assert "e_ad: paper's ordering holds" in lines[0]
+    assert lines[1] == "- e_fd: paper's ordering does NOT hold (measured: CNNState-FC < CNN-LSTM < CNN-FC < VTGNet)"
