@@ -190,11 +190,12 @@ def test_a_model_overfits_a_tiny_fixture():
 def test_vtgnet_learns_a_tiny_fixture():
     """The heteroscedastic loss can go below zero (it is a negative log-likelihood), so "10x lower"
     is not defined for it; in 300 steps VTGNet must lower it by a nat per output and cut its
-    trajectory error by more than 40% (it also learns where to be uncertain, so the error alone falls
-    less than M1's: measured 0.19 -> 0.10)."""
+    trajectory error by more than a quarter (it also learns where to be uncertain, so the error alone
+    falls less than M1's: measured 0.19 -> 0.10 on one AVX2 CPU; the bound leaves room for another
+    CPU's float rounding over 300 steps, and an untrained or broken model stays near 1x)."""
     (loss0, err0), (loss1, err1) = _tiny_training("vtgnet", 300)
     assert loss1 < loss0 - 1.0, (loss0, loss1)
-    assert err1 < 0.6 * err0, (err0, err1)
+    assert err1 < 0.75 * err0, (err0, err1)
 
 
 def test_fast_cpu_auto_follows_native_bf16(monkeypatch):

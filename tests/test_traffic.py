@@ -59,6 +59,10 @@ def test_dynamic_traffic_is_registered_and_density_sets_the_numbers():
     assert DriveConfig(traffic="dynamic", traffic_density=0.3).traffic == "dynamic"
     cfg = DynamicTrafficConfig()
     km = road_km(load_town("Town01"))
+    assert km == pytest.approx(1.79, abs=0.005)  # the summed length of Town01's roads (each road once)
+    # round(density * 25 vehicles/km * 1.79 km), round(density * 40 pedestrians/km * 1.79 km):
+    # 44.75 -> 45 and 71.6 -> 72 at density 1; 22.4 -> 22 and 35.8 -> 36 at 0.5
+    assert (cfg.vehicles_per_km, cfg.pedestrians_per_km) == (25.0, 40.0)
     assert cfg.counts(1.0, km) == (45, 72) and cfg.counts(0.5, km) == (22, 36) and cfg.counts(0.0, km) == (0, 0)
     with pytest.raises(ValueError, match="0..1"):
         cfg.counts(1.5, km)
