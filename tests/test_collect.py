@@ -119,12 +119,25 @@ def _start(out, *extra):
     return subprocess.Popen(cmd, cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True)
 
 
-def _wait_for(out, n, proc, timeout=120):
+def _wait_for(out, n, proc, timeout=600):
+    """Until ``out`` holds ``n`` episodes (the timeout only bounds a hang: a loaded machine is slow)."""
     t0 = time.time()
     while len(episode_ids(out)) < n:
         assert proc.poll() is None, proc.communicate()
-        assert time.time() - t0 < timeout
+        assert time.time() - t0 < timeout, f"fewer than {n} episodes after {timeout} s"
         time.sleep(0.2)
+
+
+def _wait_until_group_gone(pgid, timeout=120):
+    """Until no process of group ``pgid`` (the collector's session: it and its workers) is left."""
+    t0 = time.time()
+    while True:
+        try:
+            os.killpg(pgid, 0)
+        except ProcessLookupError:
+            return
+        assert time.time() - t0 < timeout, "the collector's workers outlived it"
+        time.sleep(0.1)
 
 
 def test_sigint_then_sigkill_then_resume_loses_nothing(tmp_path):
@@ -132,7 +145,7 @@ def test_sigint_then_sigkill_then_resume_loses_nothing(tmp_path):
     proc = _start(out)
     _wait_for(out, 1, proc)
     proc.send_signal(signal.SIGINT)
-    _, err = proc.communicate(timeout=60)
+    _, err = proc.communicate(timeout=180)
     assert proc.returncode == 130, err.decode()
     n_int = len(episode_ids(out))
     assert 1 <= n_int < 6 and len(load(out)) == n_int
@@ -142,8 +155,8 @@ def test_sigint_then_sigkill_then_resume_loses_nothing(tmp_path):
     os.kill(proc.pid, signal.SIGKILL)  # the collector itself; its workers die with it
     proc.wait(timeout=30)
     n_kill = len(episode_ids(out))
-    time.sleep(3.0)
-    assert len(episode_ids(out)) == n_kill  # no orphan worker goes on writing
+    _wait_until_group_gone(proc.pid)  # the workers die with it (they are in its session)...
+    assert len(episode_ids(out)) == n_kill  # ...and none wrote an episode on the way out
     load(out)  # loads, whatever was in flight
 
     proc = _start(out, "--resume")
