@@ -2,9 +2,11 @@
 
     python -m agents.evaluate --checkpoint runs/vtgnet/best.pt --data data/town01 --out runs/vtgnet/eval
 
-The split is the one the model was trained with (seed and ratios from the checkpoint), so "test"
-means the same episodes as in training. Writes ``predictions.npz``, ``metrics.md`` and ``metrics.csv``
-(overall, per weather, per command).
+The split is the one the model was trained with (seed and ratios from the checkpoint, and every
+dataset it trained on, in the same order), so "test" means the same episodes as in training. Writes
+``predictions.npz``, ``metrics.md`` and ``metrics.csv`` (overall, per weather, per command), and
+the not-learned reference on the same samples (keep the current speed, straight ahead) with the
+model's E_ad as a share of it.
 """
 
 from __future__ import annotations
@@ -19,7 +21,8 @@ import torch
 
 from agents.data.batching import build_trajectory_batch, make_clips, pack_batches
 from agents.data.offline import OfflineData
-from agents.metrics import command_names, csv_table, markdown_table, per_sample_metrics, summarize
+from agents.metrics import (command_names, constant_velocity, csv_table, markdown_table, per_sample_metrics,
+                            summarize)
 from agents.trajectory.spec import COMMANDS, STRIDE
 
 
@@ -96,11 +99,22 @@ def predict(model: torch.nn.Module, data: OfflineData, split: str, name: str = "
                        cat["command"], weather, cat["episode"], cat["step"], dt * STRIDE)
 
 
+def reference_rows(pred: Predictions) -> dict[str, dict[str, float]]:
+    """The constant-velocity reference's metrics on ``pred``'s samples (``summarize`` rows)."""
+    cv = constant_velocity(pred.target, pred.v0, pred.point_dt)
+    return summarize(per_sample_metrics(cv, pred.target, pred.v0, pred.point_dt))
+
+
 def metrics_markdown(pred: Predictions, title: str = "") -> str:
     rows = pred.metric_rows()
     blocks = [f"## {title or pred.model}", ""]
     for group in ("overall", "weather", "command"):
         blocks += [f"### {group}", "", markdown_table(rows[group], first=group), ""]
+    ref = reference_rows(pred)
+    share = rows["overall"]["all"]["e_ad"] / ref["all"]["e_ad"]
+    blocks += ["### reference: keep the current speed, straight ahead", "",
+               markdown_table(ref, first="reference", bold_best=False), "",
+               f"E_ad of the model / E_ad of the reference: {share:.2f}", ""]
     return "\n".join(blocks)
 
 
@@ -110,8 +124,8 @@ class EvaluateConfig:
 
     checkpoint: str
     """Checkpoint file (best.pt or last.pt of a training run)."""
-    data: str
-    """Dataset directory (the one the model was trained on, for the same split)."""
+    data: tuple[str, ...]
+    """Dataset directories (the ones the model was trained on, in the same order, for the same split)."""
     out: str
     """Directory for predictions.npz, metrics.md and metrics.csv."""
     split: Literal["train", "val", "test"] = "test"
@@ -139,7 +153,7 @@ def main(argv: list[str] | None = None) -> int:
     train_cfg = doc.get("train", {}).get("config", {})
     mc = doc["model"]["config"]
     try:
-        data = OfflineData(cfg.data, (mc["input_height"], mc["input_width"]),
+        data = OfflineData(list(cfg.data), (mc["input_height"], mc["input_width"]),
                            train_cfg.get("split", (0.7, 0.1, 0.2)), train_cfg.get("seed", 0), frame_splits=())
         pred = predict(model, data, cfg.split, doc["model"]["name"])
     except (DatasetError, ValueError) as e:

@@ -116,3 +116,12 @@ def csv_table(rows: dict[str, dict[str, float]], metrics: Sequence[str] = METRIC
     for r, vals in rows.items():
         lines.append(",".join([r, *(f"{vals[m]:.6g}" for m in metrics), str(int(vals.get("n", 0)))]))
     return "\n".join(lines) + "\n"
+
+
+def constant_velocity(target: np.ndarray, v0: np.ndarray, point_dt: float) -> np.ndarray:
+    """The not-learned reference: keep the current speed v0, straight ahead (x = 0, y = v0 t, v = v0)."""
+    out = np.zeros_like(target, dtype=np.float64)
+    t = point_dt * np.arange(1, target.shape[1] + 1)
+    out[..., 1] = v0[:, None] * t[None]
+    out[..., 2] = v0[:, None]
+    return out

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from agents.metrics import METRICS, csv_table, markdown_table, per_sample_metrics, summarize
+from agents.metrics import METRICS, constant_velocity, csv_table, markdown_table, per_sample_metrics, summarize
 from experiments.study import (BASELINES, DISPLAY, dataset_summary, open_data, parse_study, predictions_for,
                                study_options, training_summary, write)
 
@@ -27,15 +27,6 @@ def ordering_report(overall: dict[str, dict[str, float]]) -> str:
         got = " < ".join(DISPLAY[n] for n in sorted(PAPER_ORDER, key=lambda n: overall[DISPLAY[n]][metric]))
         lines.append(f"- {metric}: paper's ordering {'holds' if holds else 'does NOT hold'} (measured: {got})")
     return "\n".join(lines)
-
-
-def constant_velocity(target: np.ndarray, v0: np.ndarray, point_dt: float) -> np.ndarray:
-    """The not-learned reference: keep the current speed v0, straight ahead (x = 0, y = v0 t, v = v0)."""
-    out = np.zeros_like(target, dtype=np.float64)
-    t = point_dt * np.arange(1, target.shape[1] + 1)
-    out[..., 1] = v0[:, None] * t[None]
-    out[..., 2] = v0[:, None]
-    return out
 
 
 def main(argv: list[str] | None = None) -> None:

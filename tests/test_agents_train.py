@@ -1,5 +1,6 @@
 import csv
 import json
+import re
 from dataclasses import dataclass, field
 from typing import Literal
 
@@ -259,6 +260,12 @@ def test_evaluate_cli_writes_metrics_that_match_its_predictions(capsys):
     header, overall = lines[0].split(","), lines[1].split(",")
     assert overall[0] == "all" and float(overall[header.index("e_ad")]) == pytest.approx(ade, rel=1e-5)
     assert int(overall[-1]) == len(pred.target)
+    # The constant-velocity reference on the same samples, and the model's E_ad as a share of it.
+    v0 = pred.motions[:, -1, 2]
+    t = pred.point_dt * np.arange(1, 23)
+    ref_ade = np.hypot(pred.target[..., 0], pred.target[..., 1] - v0[:, None] * t).mean()
+    share = re.search(r"E_ad of the model / E_ad of the reference: (\d+\.\d\d)", (ev / "metrics.md").read_text())
+    assert share and float(share.group(1)) == pytest.approx(ade / ref_ade, abs=0.006)
     # Errors: a control model has no open-loop trajectory metrics; a missing checkpoint is named.
     cil = scratch_dir("eval_cilrs")
     run_training(_cfg(cil, model="cilrs", epochs=1), tiny_config("cilrs"), log=lambda *_: None)
