@@ -68,6 +68,12 @@ class Predictions:
         return {"overall": summarize(ps), "weather": summarize(ps, self.weather),
                 "command": summarize(ps, command_names(self.command), order=COMMANDS)}
 
+    def reference_rows(self) -> dict[str, dict[str, float]]:
+        """The not-learned reference (keep the current speed, straight ahead) on the same samples,
+        as ``summarize`` rows."""
+        cv = constant_velocity(self.target, self.v0, self.point_dt)
+        return summarize(per_sample_metrics(cv, self.target, self.v0, self.point_dt))
+
 
 @torch.no_grad()
 def predict(model: torch.nn.Module, data: OfflineData, split: str, name: str = "", batch_size: int = 64) -> Predictions:
@@ -99,18 +105,12 @@ def predict(model: torch.nn.Module, data: OfflineData, split: str, name: str = "
                        cat["command"], weather, cat["episode"], cat["step"], dt * STRIDE)
 
 
-def reference_rows(pred: Predictions) -> dict[str, dict[str, float]]:
-    """The constant-velocity reference's metrics on ``pred``'s samples (``summarize`` rows)."""
-    cv = constant_velocity(pred.target, pred.v0, pred.point_dt)
-    return summarize(per_sample_metrics(cv, pred.target, pred.v0, pred.point_dt))
-
-
 def metrics_markdown(pred: Predictions, title: str = "") -> str:
     rows = pred.metric_rows()
     blocks = [f"## {title or pred.model}", ""]
     for group in ("overall", "weather", "command"):
         blocks += [f"### {group}", "", markdown_table(rows[group], first=group), ""]
-    ref = reference_rows(pred)
+    ref = pred.reference_rows()
     share = rows["overall"]["all"]["e_ad"] / ref["all"]["e_ad"]
     blocks += ["### reference: keep the current speed, straight ahead", "",
                markdown_table(ref, first="reference", bold_best=False), "",

@@ -10,9 +10,7 @@ paper's ordering holds (E_ad and E_fd: VTGNet < CNNState-FC < CNN-LSTM < CNN-FC)
 
 from __future__ import annotations
 
-import numpy as np
-
-from agents.metrics import METRICS, constant_velocity, csv_table, markdown_table, per_sample_metrics, summarize
+from agents.metrics import METRICS, csv_table, markdown_table
 from experiments.study import (BASELINES, DISPLAY, dataset_summary, open_data, parse_study, predictions_for,
                                study_options, training_summary, write)
 
@@ -37,8 +35,7 @@ def main(argv: list[str] | None = None) -> None:
     vtg = preds["vtgnet"].metric_rows()
     n_test = len(preds["vtgnet"].command)
     p = preds["vtgnet"]
-    reference = {"constant velocity (not learned)": summarize(per_sample_metrics(
-        constant_velocity(p.target, p.v0, p.point_dt), p.target, p.v0, p.point_dt))["all"]}
+    reference = {"constant velocity (not learned)": p.reference_rows()["all"]}
     md = "\n".join([
         f"# Table II (test split: {len(data.splits['test'])} episodes, {n_test} samples"
         f"{'; --fast: pipeline check only' if cfg.fast else ''})", "",

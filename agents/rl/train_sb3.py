@@ -26,6 +26,17 @@ from vtg_gym.benchmark.tasks import TASKS
 from vtg_gym.sb3_agent import ALGOS, algo_class, save_model
 
 
+def json_object(text: str, flag: str) -> dict[str, Any]:
+    """``text`` parsed as a JSON object; a ValueError naming ``flag`` otherwise."""
+    try:
+        value = json.loads(text)
+    except json.JSONDecodeError as e:
+        raise ValueError(f"{flag} is not JSON: {e}") from e
+    if not isinstance(value, dict):
+        raise ValueError(f"{flag} must be a JSON object, got {text!r}")
+    return value
+
+
 @dataclass
 class RLConfig:
     """Train an SB3 algorithm on one AddNoise benchmark task."""
@@ -73,12 +84,7 @@ class RLConfig:
             raise ValueError(f"unknown --algo {self.algo!r}; valid: {', '.join(ALGOS)}")
         if self.task not in TASKS:
             raise ValueError(f"unknown --task {self.task!r}; valid: {', '.join(TASKS)}")
-        try:
-            kwargs = json.loads(self.algo_kwargs)
-        except json.JSONDecodeError as e:
-            raise ValueError(f"--algo-kwargs is not JSON: {e}") from e
-        if not isinstance(kwargs, dict):
-            raise ValueError(f"--algo-kwargs must be a JSON object, got {self.algo_kwargs!r}")
+        json_object(self.algo_kwargs, "--algo-kwargs")
         self.reward_weights()  # raises on bad JSON or unknown fields
         if self.init_from and not Path(self.init_from).is_file():
             raise ValueError(f"--init-from: no file {self.init_from!r}")
@@ -97,18 +103,12 @@ class RLConfig:
             opts["camera"] = {"height": self.camera_height, "width": self.camera_width}
         return opts
 
-
     def reward_weights(self) -> dict[str, float]:
         """``--reward`` as a dict, checked against RewardConfig's fields."""
         from vtg_gym.envs.config import RewardConfig
         from vtg_gym.strict import check_keys
 
-        try:
-            weights = json.loads(self.reward)
-        except json.JSONDecodeError as e:
-            raise ValueError(f"--reward is not JSON: {e}") from e
-        if not isinstance(weights, dict):
-            raise ValueError(f"--reward must be a JSON object, got {self.reward!r}")
+        weights = json_object(self.reward, "--reward")
         check_keys(RewardConfig, weights, "--reward")
         RewardConfig(**weights)
         return weights
