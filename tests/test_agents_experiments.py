@@ -88,3 +88,28 @@ def test_the_paper_ordering_report_says_whether_it_holds():
     lines = ordering_report(overall).splitlines()
     assert "e_ad: paper's ordering holds" in lines[0]
     assert lines[1] == "- e_fd: paper's ordering does NOT hold (measured: CNNState-FC < CNN-LSTM < CNN-FC < VTGNet)"
+
+
+def test_replay_episode_puts_the_experts_plan_beside_the_agents(capsys):
+    """expert_plan tracks the expert's own plan: the replay must line both plans up step for step (a
+    difference of exactly 0), drive the episode to the benchmark's outcome and write every step."""
+    import csv
+
+    from experiments.replay_episode import COLUMNS, main
+
+    out = scratch_dir("replay") / "steps.csv"
+    argv = ["--task", "TrainingConditions-Empty", "--index", "1", "--episodes-per-task", "5", "--agent", "expert_plan",
+            "--every", "50", "--out", str(out)]
+    assert main(argv) == 0
+    text = capsys.readouterr().out
+    assert "outcome: success (collision: none)" in text
+    assert re.search(r"STRAIGHT: +\d+ steps, mean \|agent x - expert x\| at 1.1 s 0.000 m", text)
+    rows = list(csv.DictReader(out.open()))
+    assert tuple(rows[0]) == COLUMNS and len(rows) > 100
+    assert all(r["plan_x_1s"] == r["expert_x_1s"] for r in rows)
+    assert sum(int(r["noise"]) for r in rows) > 0  # the benchmark's AddNoise drove with it
+    for bad, message in ((argv[:3] + ["7"] + argv[4:], "--index must be in 0..4 (--episodes-per-task 5), got 7"),
+                         (["--task", "Nowhere", "--index", "0"], "unknown task 'Nowhere'; tasks are")):
+        with pytest.raises(SystemExit):
+            main(bad)
+        assert message in capsys.readouterr().err

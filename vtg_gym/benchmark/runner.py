@@ -103,21 +103,29 @@ def _atomic_json(path: Path, doc: Any) -> None:
     os.replace(tmp, path)
 
 
+def start_episode(envs: EnvCache, agent: Agent, cfg: BenchmarkConfig, ep: BenchmarkEpisode):
+    """The env of ``ep`` (from ``envs``, built with the task's and the agent's options), reset to the
+    episode's seed and weather, and the agent reset on it: ``(env, obs, info)``."""
+    s = ep.spec
+    options = {k: v for k, v in dict(getattr(agent, "env_options", None) or {}).items() if k not in TASK_KEYS}
+    options.setdefault("camera_enabled", bool(agent.needs_camera))
+    if cfg.route_length_m:
+        options["route_length_m"] = tuple(cfg.route_length_m)
+    # The weather is chosen per reset, so one env serves every weather of a task.
+    env = envs.get(cfg.noise, town=s.town, vehicle=s.vehicle, traffic=s.traffic, **options)
+    obs, info = env.reset(seed=s.seed, options={"weather": s.weather})
+    agent.reset(env)
+    return env, obs, info
+
+
 def run_episode(ep: BenchmarkEpisode, setup: tuple[str, BenchmarkConfig, str], state: _State | None):
     """Pool job: drive one benchmark episode and write its result file."""
     out, cfg, spec_str = setup
     if state is None:
         state = _State(EnvCache(), make_agent(spec_str, **cfg.agent_kwargs))
     agent, s = state.agent, ep.spec
-    options = {k: v for k, v in dict(getattr(agent, "env_options", None) or {}).items() if k not in TASK_KEYS}
-    options.setdefault("camera_enabled", bool(agent.needs_camera))
-    if cfg.route_length_m:
-        options["route_length_m"] = tuple(cfg.route_length_m)
-    # The weather is chosen per reset, so one env serves every weather of a task.
-    env = state.envs.get(cfg.noise, town=s.town, vehicle=s.vehicle, traffic=s.traffic, **options)
     t0 = time.perf_counter()
-    obs, info = env.reset(seed=s.seed, options={"weather": s.weather})
-    agent.reset(env)
+    env, obs, info = start_episode(state.envs, agent, cfg, ep)
     steps = 0
     signals = getattr(agent, "signals", None)  # per-step numbers an agent reports (e.g. its uncertainty)
     trace: dict[str, list] = {"time_s": [], "route_progress_m": [], "speed": [], "noise": []}
