@@ -148,3 +148,34 @@ def test_goal_counts_only_at_the_end_of_the_route():
     for _ in range(50):
         route = planner.random_route(rng, 200, 300)
         assert np.linalg.norm(route.goal - route.xy[0]) >= 20.0
+
+
+def test_standing_on_the_goal_is_no_success_before_the_route_is_driven():
+    """The success rule asks for the goal *and* the route's end: a car put on the goal point at the
+    start of its route (its progress still there) does not succeed; it is off its route. Only when its
+    progress reaches the end does the same place count."""
+    import math
+
+    env = gym.make("vtg_gym/Drive-v0", camera_enabled=False)
+    try:
+        _, info = env.reset(seed=3)
+        base = env.unwrapped
+        goal, route = base.route.goal, base.route
+        yaw_end = float(route.yaw[-1])
+        base.world.ego.reset(goal, yaw_end)
+        _, _, terminated, _, info = env.step(np.zeros(3, np.float32))
+        assert info["distance_to_goal_m"] < base.config.goal_tolerance_m
+        assert terminated and info["outcome"] == "off_route"
+        # The same pose, with the route driven up to a few metres before it: the goal counts.
+        _, info = env.reset(seed=3)
+        back = int(np.searchsorted(route.s, route.length - 3.0))
+        base.world.ego.reset(route.xy[back], float(route.yaw[back]))
+        base._s = float(route.s[back])
+        for _ in range(200):
+            _, _, terminated, truncated, info = env.step(np.array([0.0, 0.4, 0.0], np.float32))
+            if terminated or truncated:
+                break
+        assert info["outcome"] == "success", (info["outcome"], info["distance_to_goal_m"])
+        assert math.isclose(info["route_completion"], 1.0, abs_tol=0.02)
+    finally:
+        env.close()
