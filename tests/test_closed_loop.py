@@ -1,6 +1,7 @@
 """Closed-loop agents: the trajectory tracker drives a plan, and learned agents run in the benchmark."""
 
 import json
+import math
 
 import gymnasium as gym
 import numpy as np
@@ -88,6 +89,37 @@ def test_learned_agents_drive_the_env(checkpoints, agent, model):
                 break
         if agent == "vtgnet":
             assert drv.last_plan.shape == (22, 3) and drv.last_uncertainty > 0
+    finally:
+        env.close()
+
+
+@pytest.mark.parametrize("side, sign", [("left", 1.0), ("right", -1.0), ("straight", 0.0)])
+def test_trajectory_agent_drives_where_its_plan_says(checkpoints, side, sign):
+    """The agent's glue, not just its shapes: a planner that plans an arc to one side at 6 m/s (x right
+    in the plan), or straight ahead, makes the vehicle pull away to about that speed and turn that way."""
+    from agents.trajectory.output import TrajectoryOutput
+
+    t = TRAJECTORY_DT_S * np.arange(1, 23)
+    radius = 25.0
+    ang = 6.0 * t / radius
+    x_right = -sign * radius * (1 - np.cos(ang))
+    plan = np.stack([x_right, radius * np.sin(ang) if sign else 6.0 * t, np.full_like(t, 6.0)], axis=1)
+    drv = make_agent("vtgnet", checkpoint=checkpoints["vtgnet"])
+    drv.planner.step = lambda *a: TrajectoryOutput(torch.tensor(plan[None], dtype=torch.float32), None, None)
+    env = gym.make("vtg_gym/Drive-v0", camera={"height": 16, "width": 24}, off_route_m=0.0)
+    try:
+        obs, info = env.reset(seed=0)
+        drv.reset(env)
+        yaw0 = float(obs["odometry"][2])
+        for _ in range(60):  # 4 s
+            obs, _, term, trunc, info = env.step(drv.act(obs, info))
+            assert not (term or trunc), info.get("outcome")
+        turned = math.remainder(float(obs["odometry"][2]) - yaw0, 2 * math.pi)
+        assert 4.5 < info["speed"] < 7.0
+        if sign:  # about 0.4 rad: 4 s from rest, re-planned every step from the vehicle's own heading
+            assert 0.2 < sign * turned < 1.2, turned
+        else:
+            assert abs(turned) < 0.02, turned
     finally:
         env.close()
 
