@@ -35,8 +35,19 @@ def test_offline_study_scripts_write_tables_and_figures(capsys):
         assert row in text
     assert "paper's ordering" in text
     assert "Training data" in (out / "table3.md").read_text()
+    import matplotlib.image
+    import numpy as np
+
     for fig in ("fig8_baselines.png", "fig9_environments.png", "fig11_ablations.png", "fig13_attention.png"):
-        assert (out / fig).stat().st_size > 5000, fig
+        pixels = matplotlib.image.imread(out / fig)[..., :3]
+        # a drawn figure: camera images and plots, not a blank canvas with titles
+        assert min(pixels.shape[:2]) > 250 and (pixels < 0.9).mean() > 0.2, fig
+    # Fig. 13's data: per category, the number of samples and a mean attention over 12 steps (a softmax)
+    rows = [line.split(",") for line in (out / "attention.csv").read_text().splitlines()[1:]]
+    assert rows and all(len(r) == 14 and int(r[1]) > 0 for r in rows)
+    assert all(abs(sum(map(float, r[2:])) - 1.0) < 2e-3 for r in rows), rows
+    assert {r[0] for r in rows} <= {"(a) turning", "(b) lane following"}
+    assert np.isfinite([float(v) for r in rows for v in r[2:]]).all()
     # A second run reuses the trained models and cached predictions.
     capsys.readouterr()
     table2.main(argv)
