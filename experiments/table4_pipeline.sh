@@ -61,7 +61,14 @@ stage_vtgnet() {  # VTGNet: fp_b's frame encoder (it has seen the DAgger states)
     train "$M/vtgnet" --model vtgnet --data "$D/expert_a" "$D/expert_noisy" "$D/dagger_1" \
         --init-encoder "$M/fp_b/best.pt" --freeze-trunk "${SIZE[@]}" --batch-size 64 --lr 3e-4 \
         --threads "$THREADS" --epochs 2 --patience 2 --zero-init-heads --history-dropout 0.5 --attention-gain 12 \
-        --beta-nll 1 --clip-len 1
+        --beta-nll 1 --clip-len 1 --keep-epochs
+}
+stage_select_vtgnet() {  # choose VTGNet's epoch by driving (validation seed 100, not Table IV's 0): a lower
+    # validation loss need not drive better (epoch 3: val 2.87 -> 2.30, Train Empty 50% -> 5%)
+    local cands=()
+    for f in "$M"/vtgnet/epoch_*.pt; do cands+=("$(basename "$f" .pt)=$f"); done
+    $PY -m experiments.select_checkpoint --candidate "${cands[@]}" --runs "$RUNS/select_vtgnet" \
+        --workers "$WORKERS" --copy-best "$M/vtgnet/selected.pt" --quiet
 }
 stage_cilrs() {  # CILRS: the noise-free steps of the expert's data only (the paper's CILRS), from fp_a's encoder
     train "$M/cilrs" --model cilrs --data "$D/expert_a" "$D/expert_noisy" --init-encoder "$M/fp_a/best.pt" \
@@ -72,7 +79,8 @@ stage_cilrs_pp() {  # CILRS++: every step, perturbed and recovering ones too, wi
         "${SIZE[@]}" "${FRAME[@]}" --max-steps 1000
 }
 stage_release() {  # half-precision, weights-only copies into agents/checkpoints/
-    for name in vtgnet cilrs cilrs_pp; do
+    $PY -m agents.release "$M/vtgnet/selected.pt" agents/checkpoints/vtgnet.pt
+    for name in cilrs cilrs_pp; do
         $PY -m agents.release "$M/$name/best.pt" "agents/checkpoints/$name.pt"
     done
     $PY -m agents.release "$M/fp_b/best.pt" agents/checkpoints/frame_planner.pt
@@ -82,10 +90,11 @@ stage_table4() {  # the grid: 60 episodes per task per agent, experiments/result
         --workers "$WORKERS"
 }
 
-STAGES=(expert_a expert_noisy fp_a dagger_1 fp_b vtgnet cilrs cilrs_pp release table4)
+ALL=(expert_a expert_noisy fp_a dagger_1 fp_b vtgnet select_vtgnet cilrs cilrs_pp release table4)
+STAGES=("${ALL[@]}")
 [ $# -gt 0 ] && STAGES=("$@")
 for s in "${STAGES[@]}"; do
-    declare -F "stage_$s" > /dev/null || { echo "unknown stage $s; stages: expert_a expert_noisy fp_a dagger_1 fp_b vtgnet cilrs cilrs_pp release table4" >&2; exit 2; }
+    declare -F "stage_$s" > /dev/null || { echo "unknown stage $s; stages: ${ALL[*]}" >&2; exit 2; }
 done
 for s in "${STAGES[@]}"; do
     if [ -f "$RUNS/done/$s" ]; then echo "== $s: done before (rm $RUNS/done/$s to redo)"; continue; fi

@@ -124,3 +124,29 @@ def test_replay_episode_puts_the_experts_plan_beside_the_agents(capsys):
         with pytest.raises(SystemExit):
             main(bad)
         assert message in capsys.readouterr().err
+
+
+def test_select_checkpoint_chooses_the_candidate_that_drives(tmp_path, capsys):
+    """Ranked by driving on the validation seed: the candidate that reaches the goal wins whatever its
+    name or order, its file is copied, and the benchmark runs are kept (a rerun runs nothing)."""
+    import json
+
+    from experiments.select_checkpoint import main
+
+    good, bad = tmp_path / "good.txt", tmp_path / "bad.txt"
+    good.write_text("expert")
+    bad.write_text("steer_left")
+    runs = tmp_path / "select"
+    argv = ["--candidate", f"a_bad={bad}", f"b_good={good}", "--agent", "file_agents:from_file", "--tasks",
+            "TrainingConditions-Empty", "--episodes-per-task", "2", "--runs", str(runs), "--copy-best",
+            str(tmp_path / "chosen.txt"), "--quiet"]
+    assert main(argv) == 0
+    text = capsys.readouterr().out
+    assert "| b_good (chosen) | 100.0 | 100.0 |" in text and "| a_bad | 0.0 | 0.0 |" in text
+    doc = json.loads((runs / "selection.json").read_text())
+    assert doc["chosen"] == "b_good" and doc["seed"] == 100
+    assert (tmp_path / "chosen.txt").read_text() == "expert"
+    assert main(argv) == 0 and "this run: 0 episodes" in capsys.readouterr().out
+    with pytest.raises(SystemExit):
+        main(["--candidate", f"x={tmp_path / 'missing.pt'}"])
+    assert "checkpoint of candidate 'x' not found" in capsys.readouterr().err

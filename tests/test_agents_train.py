@@ -107,10 +107,16 @@ def _rows(path):
 def test_training_writes_checkpoints_logs_and_resumes_exactly():
     out_a, out_b = scratch_dir("run_a"), scratch_dir("run_b")
     quiet = lambda *_: None  # noqa: E731
-    full = run_training(_cfg(out_a), tiny_config("vtgnet"), log=quiet)
+    full = run_training(_cfg(out_a, keep_epochs=True), tiny_config("vtgnet"), log=quiet)
     assert full.stop_reason == "epochs" and full.epochs == 2
     for f in ("best.pt", "last.pt", "log.csv", "steps.csv", "run.json", "result.json"):
         assert (out_a / f).exists(), f
+    # --keep-epochs: each finished epoch's model, the last one equal to last.pt's
+    epochs = [read_checkpoint(out_a / f"epoch_{k}.pt")["state_dict"] for k in (1, 2)]
+    last_sd = read_checkpoint(out_a / "last.pt")["state_dict"]
+    assert all(torch.equal(v, epochs[1][k]) for k, v in last_sd.items())
+    assert not all(torch.equal(v, epochs[0][k]) for k, v in last_sd.items())
+    assert sorted(p.name for p in out_a.glob("epoch_*.pt")) == ["epoch_1.pt", "epoch_2.pt"]
     assert len(_rows(out_a / "log.csv")) == 2
     info = json.loads((out_a / "run.json").read_text())
     assert info["model"]["name"] == "vtgnet" and info["parameters"] > 0

@@ -94,6 +94,9 @@ class TrainConfig:
     """torch CPU threads (0: torch's default)."""
     checkpoint_every_s: float = 300.0
     """Also write last.pt mid-epoch every this many seconds, so an interruption loses little [s]."""
+    keep_epochs: bool = False
+    """Also keep each finished epoch's model as epoch_N.pt (N from 1), to choose among them closed loop
+    (experiments/select_checkpoint.py): a lower validation loss need not drive better."""
     resume: bool = False
     """Continue the run in --out from its last.pt (model, optimiser, position in the epoch)."""
     progress: bool = True

@@ -237,6 +237,8 @@ def run_training(cfg: TrainConfig, model_cfg: Any | None = None, log: Callable[[
             state["finished"], state["stop_reason"] = bool(stop), stop
             if improved:
                 checkpoint(out / BEST, resumable=False)
+            if cfg.keep_epochs and not partial:
+                checkpoint(out / f"epoch_{state['epoch']}.pt", resumable=False)
             checkpoint(last_path)
             last_save = time.perf_counter()
             if stop:
