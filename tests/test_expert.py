@@ -66,6 +66,9 @@ class ScriptedTraffic:
     def set_ego_vehicle(self, spec):
         pass
 
+    def set_camera(self, camera):
+        pass
+
     def configure(self, kind, size, xy, yaw, vel):
         self.kind, self.size = kind, size
         if self.body is not None:

@@ -176,6 +176,9 @@ class StandoffTraffic:
     def set_ego_vehicle(self, spec):
         pass
 
+    def set_camera(self, camera):
+        pass
+
     def configure(self, xy, yaw, path):
         if self.body is not None:
             p.removeBody(self.body, physicsClientId=self.client)

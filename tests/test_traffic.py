@@ -249,7 +249,7 @@ def test_agents_are_drawn_in_view_and_hidden_outside_it(env):
     xy = np.concatenate([f.xy, traffic.crowd.xy])
     active = np.concatenate([f.active, traffic.crowd.active])
     in_view = in_wedge(xy, traffic._radius, ego.position[:2] - heading * st.view_back_m, ego.yaw,
-                       st.view_half_angle_rad, st.view_far_m + st.view_back_m)
+                       traffic.view_half_angle_rad, st.view_far_m + st.view_back_m)
     assert np.array_equal(traffic.bodies.visible, in_view & active)
     assert (active & ~in_view).any() and (active & in_view).any()
     # The same view without the vehicle in front: the camera saw it.
@@ -258,6 +258,26 @@ def test_agents_are_drawn_in_view_and_hidden_outside_it(env):
     centre = (slice(30, 60), slice(80, 120))
     diff = np.abs(obs_with["image"][centre].astype(int) - obs_without["image"][centre].astype(int)).sum(-1)
     assert (diff > 30).mean() > 0.05
+
+
+@pytest.mark.parametrize("fov_deg", [90.0, 150.0])
+def test_the_view_wedge_follows_the_cameras_field_of_view(fov_deg):
+    """A road user 40 m away, 70 degrees off the ego's heading, is inside a 150-degree camera's image: it must be
+    drawn, not hidden; outside a 90-degree camera's it is hidden as before (the default is unchanged)."""
+    e = gym.make("vtg_gym/Drive-v0", town="Town01", traffic="dynamic", traffic_density=0.2,
+                 camera={"fov_deg": fov_deg, "height": 24, "width": 48})
+    try:
+        e.reset(seed=0)
+        traffic = e.unwrapped.world.traffic
+        assert traffic.view_half_angle_rad == pytest.approx(
+            max(DynamicTrafficConfig().view_half_angle_rad, np.radians(fov_deg) / 2 + traffic.cfg.view_margin_rad))
+        ego = e.unwrapped.world.ego_state()
+        ang = ego.yaw + np.radians(70.0)
+        xy = ego.position[:2] + 40.0 * np.array([[np.cos(ang), np.sin(ang)]])  # 58 degrees from the wedge apex
+        shown = traffic._in_view(xy, np.array([1.0]), ego.position[:2], ego.yaw)
+        assert bool(shown[0]) == (fov_deg == 150.0)
+    finally:
+        e.close()
 
 
 def test_out_of_view_spawning_leaves_the_first_frame_to_fill_up():

@@ -41,6 +41,10 @@ class Traffic(Protocol):
         """Learn the ego's ``VehicleSpec`` (called once by the world, before any reset), e.g. to keep
         gaps to its real footprint."""
 
+    def set_camera(self, camera) -> None:
+        """Learn the ego's front ``CameraConfig`` (called once by the world, before any reset), e.g. to
+        hide from the renderer only the road users outside its field of view."""
+
     def reset(self, rng: np.random.Generator, ego_xy: np.ndarray, ego_yaw: float, ego_path: np.ndarray) -> None:
         """Respawn everyone for a new episode; nothing inside the ego or on ``ego_path`` (its first 2 s)."""
 
@@ -61,6 +65,9 @@ class EmptyTraffic:
         self.body_classes: dict[int, CollisionClass] = {}
 
     def set_ego_vehicle(self, spec) -> None:
+        pass
+
+    def set_camera(self, camera) -> None:
         pass
 
     def reset(self, rng, ego_xy, ego_yaw, ego_path) -> None:

@@ -170,8 +170,11 @@ class DynamicTrafficConfig:
         it while it waits for the vehicle) [m].
     view_half_angle_rad, view_far_m, view_back_m: agents outside this wedge are hidden from the
         renderer (alpha 0): its apex is ``view_back_m`` behind the ego, which contains the front
-        camera's wedge (and the chase camera's), its half angle the camera's 45 degrees plus a margin
-        for the ego's turning within a step, its reach the far plane (from the apex).
+        camera's wedge (and the chase camera's), its reach the far plane (from the apex). Its half
+        angle is the front camera's horizontal half field of view plus ``view_margin_rad`` (the ego's
+        turning within a step), and never less than ``view_half_angle_rad``: the default 90-degree
+        camera's 45 degrees plus the margin [rad, m, m].
+    view_margin_rad: see above [rad].
     sync_radius_m: hidden agents are moved in PyBullet only within this distance of the ego (contacts
         need them there); the rest are moved when they come into view or near [m].
     """
@@ -181,6 +184,7 @@ class DynamicTrafficConfig:
     ego_length_m: float = 5.0
     ego_width_m: float = 2.0
     view_half_angle_rad: float = 0.785 + 0.1
+    view_margin_rad: float = 0.1
     view_far_m: float = 160.0
     view_back_m: float = 10.0
     sync_radius_m: float = 25.0

@@ -15,6 +15,7 @@ camera.
 
 from __future__ import annotations
 
+import math
 from functools import lru_cache
 
 import numpy as np
@@ -72,11 +73,19 @@ class DynamicTraffic:
         self._radius = np.array([3.0] * n_veh + [1.0] * n_ped)
         self._ego = obb.Footprints.empty()
         self.ego_length_m, self.ego_width_m = cfg.ego_length_m, cfg.ego_width_m
+        self.view_half_angle_rad = cfg.view_half_angle_rad
 
     def set_ego_vehicle(self, spec) -> None:
         """Keep the gaps to the ego's own footprint (``vehicle_footprint(spec)``) rather than the
         generic ``DynamicTrafficConfig.ego_length_m`` x ``ego_width_m``; the world calls this once."""
         self.ego_length_m, self.ego_width_m = vehicle_footprint(spec)
+
+    def set_camera(self, camera) -> None:
+        """Hide only what the ego's camera cannot see: the view wedge's half angle becomes the camera's
+        horizontal half field of view plus ``view_margin_rad``, never less than ``view_half_angle_rad``
+        (which also covers the chase camera); the world calls this once."""
+        self.view_half_angle_rad = max(self.cfg.view_half_angle_rad,
+                                       math.radians(camera.fov_deg) / 2 + self.cfg.view_margin_rad)
 
     # -- Traffic protocol ----------------------------------------------------------------------------
     def reset(self, rng: np.random.Generator, ego_xy: np.ndarray, ego_yaw: float, ego_path: np.ndarray) -> None:
@@ -150,7 +159,7 @@ class DynamicTraffic:
         cfg = self.cfg
         ego_xy = np.asarray(ego_xy, dtype=float)[:2]
         eye = ego_xy - np.array([np.cos(ego_yaw), np.sin(ego_yaw)]) * cfg.view_back_m
-        return in_wedge(xy, radius, eye, float(ego_yaw), cfg.view_half_angle_rad, cfg.view_far_m + cfg.view_back_m)
+        return in_wedge(xy, radius, eye, float(ego_yaw), self.view_half_angle_rad, cfg.view_far_m + cfg.view_back_m)
 
     # -- for tests and analysis ----------------------------------------------------------------------
     def pedestrians_crossing(self) -> np.ndarray:

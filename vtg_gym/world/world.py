@@ -46,6 +46,7 @@ class World:
         self.ground = GroundCaster(ground_map(town), camera.height, camera.width, camera.fov_deg, camera.far_m)
         self.traffic = make_traffic(traffic, c, town, traffic_density)
         self.traffic.set_ego_vehicle(vehicle)
+        self.traffic.set_camera(camera)
         self._static = self.scene.static_bodies
 
     def reset(self, rng: np.random.Generator, xy: np.ndarray, yaw: float, ego_path: np.ndarray) -> None:
