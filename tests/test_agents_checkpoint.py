@@ -132,3 +132,30 @@ def test_a_checkpoint_whose_pickle_runs_code_is_refused_and_the_code_does_not_ru
                  str(tmp_path / "bench"), "--quiet"]) == 2
     assert "weights_only" in capsys.readouterr().err
     assert not marker.exists()
+
+
+def test_average_is_the_mean_of_the_weights_and_loads_as_the_model(tmp_path, capsys):
+    from agents.average import main as average_main
+
+    paths = []
+    for seed in (0, 1):
+        torch.manual_seed(seed)
+        cfg = tiny_config("vtgnet")
+        paths.append(save_checkpoint(tmp_path / f"m{seed}.pt", "vtgnet", cfg, registry.get("vtgnet").make(cfg)))
+    out = tmp_path / "avg.pt"
+    assert average_main([str(out), *map(str, paths)]) == 0
+    a, b = (read_checkpoint(p)["state_dict"] for p in paths)
+    avg, doc = load_model(out)
+    for key, t in avg.state_dict().items():
+        if t.is_floating_point():
+            torch.testing.assert_close(t, (a[key] + b[key]) / 2, rtol=1e-6, atol=1e-6)
+    assert doc["train"]["averaged_from"] == [str(p) for p in paths]
+    assert any(not torch.equal(a[k], b[k]) for k in a)  # the two really differ
+    # another model, or a single checkpoint, is a clear error
+    other_cfg = tiny_config("cnn_fc")
+    other = save_checkpoint(tmp_path / "other.pt", "cnn_fc", other_cfg, registry.get("cnn_fc").make(other_cfg))
+    capsys.readouterr()
+    assert average_main([str(tmp_path / "x.pt"), str(paths[0]), str(other)]) == 2
+    assert "only checkpoints of one model and config can be averaged" in capsys.readouterr().err
+    assert average_main([str(tmp_path / "x.pt"), str(paths[0])]) == 2
+    assert "at least two checkpoints" in capsys.readouterr().err
