@@ -62,6 +62,24 @@ def test_tracker_steers_towards_the_plan_and_brakes_for_a_stop():
     assert tracker.act(slower, 8.0)[2] > 0.0
 
 
+@pytest.mark.parametrize("speed", [0.0, 2.0, 8.0])
+def test_a_plan_from_another_cameras_origin_is_not_driven_back_along(speed):
+    """The motorcycle's tracker shifts a car-trained plan 1.55 m back (the cameras' mounts differ). A
+    straight plan stays straight at any speed: from rest its first points lie behind the vehicle, and
+    pursuing them (the look-ahead measured along the plan from the vehicle, back and forth) gave full
+    lock."""
+    tracker = TrajectoryTracker(VEHICLES["motorcycle"])
+    assert tracker.gains.plan_origin_m < -1.0
+    t = np.arange(1, 23)[:, None] * TRAJECTORY_DT_S
+    v = max(speed, 3.0)
+    straight = np.hstack([np.zeros((22, 1)), v * t, np.full((22, 1), v)])
+    assert abs(tracker.act(straight, speed)[0]) < 1e-6
+    left = straight.copy()
+    left[:, 0] = -0.05 * left[:, 1] ** 2
+    assert 0.0 < tracker.act(left, speed)[0] < 1.0
+    assert -1.0 < tracker.act(left * [-1, 1, 1], speed)[0] < 0.0
+
+
 @pytest.fixture(scope="module")
 def checkpoints():
     torch.manual_seed(0)

@@ -128,14 +128,17 @@ class TrajectoryTracker:
         """Pure pursuit from the rear axle towards the trajectory point one look-ahead away, damped by
         the measured yaw rate [rad/s, left positive]."""
         g, spec = self.gains, self.spec
-        pts = np.vstack([[0.0, 0.0], np.asarray(trajectory, dtype=float)[:, :2]])
+        # The plan from its own origin, in this vehicle's frame: ``plan_origin_m`` ahead of the vehicle's.
+        origin = g.plan_origin_m
+        pts = np.vstack([[0.0, 0.0], np.asarray(trajectory, dtype=float)[:, :2]]) + [0.0, origin]
         s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(pts, axis=0), axis=1))])
         if s[-1] < 0.5:  # the plan is to stand still: leave the wheels where they are (mid-turn too)
             return self._last_steer
         look = float(np.clip(g.lookahead_min_m + g.lookahead_gain_s * max(speed, 0.0), g.lookahead_min_m,
                              g.lookahead_max_m))
-        # The look-ahead is measured from the rear axle; the plan starts at the wheelbase centre.
-        along = look - spec.wheelbase_m / 2
+        # The look-ahead is measured from the rear axle; the plan starts at the wheelbase centre, shifted
+        # by its origin (a plan that starts behind the vehicle is not driven back along first).
+        along = look - spec.wheelbase_m / 2 - origin
         if along > s[-1]:  # a short plan: extend it straight along its last heading
             d = pts[-1] - pts[-2] if len(pts) > 1 else np.array([0.0, 1.0])
             n = float(np.hypot(*d))
@@ -174,13 +177,12 @@ class TrajectoryTracker:
         return float(s[np.argmax(stays)]) if stays.any() else math.inf
 
     def act(self, trajectory: np.ndarray, speed: float, yaw_rate: float = 0.0) -> np.ndarray:
-        if self.gains.plan_origin_m:
-            trajectory = np.asarray(trajectory, dtype=float) + [0.0, self.gains.plan_origin_m, 0.0]
+        trajectory = np.asarray(trajectory, dtype=float)
         target = self.target_speed(trajectory, speed)
         if target < self.gains.stop_speed_m_s:
             target = 0.0
         steer = self.steer(trajectory, speed, yaw_rate)
-        stop = self.stop_distance(trajectory)
+        stop = self.stop_distance(trajectory) + self.gains.plan_origin_m  # from this vehicle's origin
         min_decel = speed * speed / (2.0 * max(stop, 0.05)) if math.isfinite(stop) and speed > 0.0 else 0.0
         throttle, brake = self.speed.control(target, speed, self.dt_s, min_decel=min_decel)
         return np.array([steer, throttle, brake], dtype=np.float32)
