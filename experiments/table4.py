@@ -18,6 +18,7 @@ import sys
 import time
 from pathlib import Path
 
+from experiments.paths import portable
 from vtg_gym.benchmark.metrics import format_table
 from vtg_gym.benchmark.runner import BenchmarkConfig, run_benchmark
 from vtg_gym.benchmark.tasks import GROUPS, TASKS
@@ -136,8 +137,11 @@ def main(argv: list[str] | None = None) -> int:
         except KeyboardInterrupt:
             print("interrupted: rerun the same command to continue", file=sys.stderr)
             return 130
+        doc = cfg.to_json()
+        if "checkpoint" in doc["agent_kwargs"]:
+            doc["agent_kwargs"]["checkpoint"] = portable(doc["agent_kwargs"]["checkpoint"])
         (out / agent / "run.json").write_text(json.dumps(
-            {"benchmark": cfg.to_json(), "wall_s_this_invocation": round(walls[agent], 1)}, indent=2))
+            {"benchmark": doc, "wall_s_this_invocation": round(walls[agent], 1)}, indent=2))
     text = render(results, walls, args.episodes_per_task)
     (out / "table4.md").write_text(text)
     print(text)
