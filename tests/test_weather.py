@@ -232,3 +232,33 @@ def test_tone_curve_keeps_black_and_white_and_is_monotonic():
             assert out[128] < 127
     with pytest.raises(ValueError):
         Grader(Grade(tone=1.5), 4, 4)
+
+
+def test_a_registered_weather_is_for_envs_and_leaves_the_benchmark_tasks_alone():
+    """``register_weather`` adds a preset the env accepts; the benchmark's tasks keep the paper's five
+    (no side effect on Table IV's episodes), and the paper's five cannot be replaced."""
+    import dataclasses
+
+    import gymnasium as gym
+    import pytest
+
+    import vtg_gym  # noqa: F401
+    from vtg_gym.benchmark.tasks import task_episodes
+    from vtg_gym.weather.presets import PAPER_WEATHERS, WEATHERS, get_weather, register_weather
+
+    before = [ep.spec for ep in task_episodes("TrainingConditions-Empty", 10, 0)]
+    mine = dataclasses.replace(get_weather("foggy_day"), name="my_fog")
+    register_weather(mine)
+    try:
+        assert [ep.spec for ep in task_episodes("TrainingConditions-Empty", 10, 0)] == before
+        assert {ep.spec.weather for ep in task_episodes("TrainingConditions-Empty", 10, 0)} == set(PAPER_WEATHERS)
+        env = gym.make("vtg_gym/Drive-v0", camera={"height": 16, "width": 24})
+        try:
+            _, info = env.reset(seed=0, options={"weather": "my_fog"})
+            assert info["weather"] == "my_fog"
+        finally:
+            env.close()
+        with pytest.raises(ValueError, match="one of the paper's weathers"):
+            register_weather(dataclasses.replace(mine, name="clear_day"))
+    finally:
+        WEATHERS.pop("my_fog", None)

@@ -6,7 +6,7 @@
 | ``NewVehicle-Empty`` / ``-Dynamic`` | motorcycle | Town01 | empty / dynamic |
 | ``NewVehicleTown-Empty`` / ``-Dynamic`` | motorcycle | Town02 | empty / dynamic |
 
-Episode ``i`` of a task with ``N`` episodes drives in weather ``WEATHERS[i * 5 // N]`` (12 per weather
+Episode ``i`` of a task with ``N`` episodes drives in weather ``PAPER_WEATHERS[i * 5 // N]`` (12 per weather
 for the paper's 60) from the reset seed ``SeedSequence([seed, crc32(task), i])``: the same for every
 agent, and independent of which other tasks a run has.
 """
@@ -16,7 +16,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from vtg_gym.collect.plan import EpisodeSpec, condition_seed
-from vtg_gym.weather.presets import WEATHERS
+from vtg_gym.weather.presets import PAPER_WEATHERS
 
 
 @dataclass(frozen=True)
@@ -72,7 +72,7 @@ class BenchmarkEpisode:
 def task_episodes(task_name: str, episodes: int, seed: int) -> list[BenchmarkEpisode]:
     """The episodes of one task."""
     task = TASKS[task_name]
-    weathers = list(WEATHERS)
+    weathers = list(PAPER_WEATHERS)
     out = []
     for i in range(episodes):
         weather = weathers[i * len(weathers) // episodes]

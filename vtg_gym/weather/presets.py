@@ -19,7 +19,8 @@ the contact sheet's size. Colours are linear-ish RGB in 0..1 (255 = 1).
 | ``rainy_day`` | overcast | dark grey | rain haze (~300 m) | wet, reflecting | streaks, droplets | cool, desaturated |
 | ``rainy_sunset`` | low warm sun under cloud | dark, orange horizon | rain haze (~250 m) | wet, reflecting | streaks, droplets | warm, dark |
 
-Register your own with :func:`register_weather` (the env looks names up in :data:`WEATHERS`).
+Register your own with :func:`register_weather` (the env looks names up in :data:`WEATHERS`); the
+benchmark's tasks keep :data:`PAPER_WEATHERS`, the five above.
 """
 
 from __future__ import annotations
@@ -231,8 +232,10 @@ RAINY_SUNSET = WeatherPreset(
     grade=Grade(saturation=0.95, gain=(1.05, 0.84, 0.68), tone=0.13, vignette=0.3),
 )
 
-#: Presets by name, in the paper's order.
+#: Presets by name, in the paper's order; ``register_weather`` adds to it.
 WEATHERS: dict[str, WeatherPreset] = {w.name: w for w in (CLEAR_DAY, CLEAR_SUNSET, FOGGY_DAY, RAINY_DAY, RAINY_SUNSET)}
+#: The paper's five weathers, fixed: the benchmark's tasks drive in these whatever is registered.
+PAPER_WEATHERS: tuple[str, ...] = tuple(WEATHERS)
 
 
 def get_weather(name: str) -> WeatherPreset:
@@ -243,5 +246,9 @@ def get_weather(name: str) -> WeatherPreset:
 
 
 def register_weather(preset: WeatherPreset) -> None:
-    """Add (or replace) a preset so that envs accept its name."""
+    """Add (or replace) a preset so that envs accept its name (a user's own envs and collections; the
+    benchmark's tasks keep ``PAPER_WEATHERS``). The paper's five cannot be replaced."""
+    if preset.name in PAPER_WEATHERS:
+        raise ValueError(f"{preset.name!r} is one of the paper's weathers {list(PAPER_WEATHERS)}, which the "
+                         "benchmark fixes; register your preset under another name")
     WEATHERS[preset.name] = preset
