@@ -127,8 +127,12 @@ def test_training_writes_checkpoints_logs_and_resumes_exactly():
     assert part.steps == stop_at and part.stop_reason == "max_steps"
     with pytest.raises(FileExistsError, match="--resume"):
         run_training(_cfg(out_b), tiny_config("vtgnet"), log=quiet)
-    resumed = run_training(_cfg(out_b, resume=True), log=quiet)
+    said = []
+    resumed = run_training(_cfg(out_b, resume=True, lr=0.5, keep_epochs=True), log=said.append)
     assert resumed.steps == full.steps and resumed.epochs == 2
+    # the learning rate is the run's own (and the user is told); --keep-epochs may be added on resume
+    assert any("keeps the run's own options" in m and "lr=" in m and "given 0.5" in m for m in said), said
+    assert (out_b / "epoch_2.pt").is_file()
     a, b = read_checkpoint(out_a / "last.pt"), read_checkpoint(out_b / "last.pt")
     for k, v in a["state_dict"].items():
         assert torch.equal(v, b["state_dict"][k]), k

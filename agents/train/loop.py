@@ -13,7 +13,7 @@ import math
 import os
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
 from typing import Any
 
@@ -34,7 +34,8 @@ EPOCH_FIELDS = ["epoch", "step", "train_loss", "val_loss", "best_val", "samples_
 STEP_FIELDS = ["step", "epoch", "loss", "samples_per_s", "elapsed_s"]
 STEP_LOG_EVERY = 10
 #: Options a resumed run may change; every other option comes from the checkpoint.
-RESUME_OVERRIDES = ("data", "epochs", "max_steps", "patience", "threads", "checkpoint_every_s", "progress", "resume")
+RESUME_OVERRIDES = ("data", "epochs", "max_steps", "patience", "threads", "checkpoint_every_s", "keep_epochs",
+                    "progress", "resume")
 
 
 @dataclass
@@ -91,6 +92,12 @@ def run_training(cfg: TrainConfig, model_cfg: Any | None = None, log: Callable[[
         if doc["model"]["name"] != cfg.model:
             raise CheckpointError(f"{last_path} is a {doc['model']['name']!r} run, not {cfg.model!r}")
         saved = from_dict(TrainConfig, doc["train"]["config"], what=f"{last_path} train config")
+        kept = {f.name: getattr(saved, f.name) for f in fields(TrainConfig)
+                if f.name not in RESUME_OVERRIDES and f.name != "out" and getattr(cfg, f.name) != getattr(saved, f.name)}
+        if kept:
+            log("resuming keeps the run's own options, not these given now: "
+                + ", ".join(f"{k}={v!r} (given {getattr(cfg, k)!r})" for k, v in kept.items())
+                + f"; a resumed run may change only {', '.join(RESUME_OVERRIDES)}")
         cfg = replace(saved, **{k: getattr(cfg, k) for k in RESUME_OVERRIDES})
     elif cfg.resume:
         log(f"no {LAST} in {out}: starting a new run")
