@@ -159,3 +159,22 @@ def test_average_is_the_mean_of_the_weights_and_loads_as_the_model(tmp_path, cap
     assert "only checkpoints of one model and config can be averaged" in capsys.readouterr().err
     assert average_main([str(tmp_path / "x.pt"), str(paths[0])]) == 2
     assert "at least two checkpoints" in capsys.readouterr().err
+
+
+def test_the_model_table_lists_the_papers_models_and_takes_a_users_own():
+    from agents.cilrs import CILRS, CILRSConfig
+    from agents.registry import ModelSpec, UnknownModelError, _REGISTRY, get, names, register
+
+    assert names()[:4] == ["vtgnet", "cnn_fc", "cnn_lstm", "cnnstate_fc"]
+    assert {"m1", "m2", "m3", "cilrs", "cilrs_pp", "frame_planner"} <= set(names())
+    with pytest.raises(UnknownModelError, match="unknown model 'nope'; valid models: vtgnet, cnn_fc"):
+        get("nope")
+    mine = ModelSpec("my_cilrs", "a user's model", CILRSConfig, CILRS, "control", "all")
+    try:
+        assert register(mine) is mine and get("my_cilrs") is mine and "my_cilrs" in names()
+        with pytest.raises(ValueError, match="already registered"):
+            register(mine)
+    finally:
+        _REGISTRY.pop("my_cilrs", None)
+    with pytest.raises(TypeError, match="takes a CILRSConfig"):
+        get("cilrs").make(tiny_config("vtgnet"))
