@@ -27,7 +27,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--agent-kwargs", default="{}", metavar="JSON",
                    help="keyword arguments for the agent's factory, as a JSON object (e.g. a checkpoint path)")
     p.add_argument("--tasks", nargs="+", default=["all"], metavar="TASK",
-                   help=f"tasks {list(TASKS)}, or {sorted(TASK_ALIASES)}; dynamic tasks need vtg_gym.traffic.dynamic")
+                   help=f"tasks {list(TASKS)}, or {sorted(TASK_ALIASES)}")
     p.add_argument("--episodes-per-task", type=positive_int, default=60, metavar="N",
                    help="episodes per task, split evenly over the five weathers (paper: 60 = 12 per weather)")
     p.add_argument("--workers", type=positive_int, default=os.cpu_count() or 1, metavar="N",
@@ -47,23 +47,12 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     from vtg_gym.agent import agent_spec
     from vtg_gym.benchmark.runner import BenchmarkConfig, BenchmarkError, run_benchmark
-    from vtg_gym.collect.envs import available_traffic
-
     try:
         kwargs = json.loads(args.agent_kwargs)
         if not isinstance(kwargs, dict):
             raise ValueError(f"--agent-kwargs must be a JSON object, got {args.agent_kwargs!r}")
         names = [x for v in args.tasks for x in v.split(",") if x]
         tasks = parse_tasks(names)
-        kinds = available_traffic()
-        unavailable = [t for t in tasks if TASKS[t].traffic not in kinds]
-        if unavailable and names == ["all"]:
-            print(f"warning: skipping {unavailable}: traffic 'dynamic' is not available in this install "
-                  f"(vtg_gym.traffic.dynamic is missing; available: {kinds})", file=sys.stderr)
-            tasks = [t for t in tasks if t not in unavailable]
-        elif unavailable:
-            raise ValueError(f"--tasks {unavailable} need traffic 'dynamic', which this install lacks "
-                             f"(available traffic kinds: {kinds})")
         if args.noise_period <= 1.0:
             raise ValueError(f"--noise-period must exceed the longest perturbation (1.0 s), got {args.noise_period}")
         if args.route_length and not 0 < args.route_length[0] <= args.route_length[1]:

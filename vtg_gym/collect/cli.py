@@ -40,8 +40,12 @@ def parse_resolution(text: str) -> tuple[int, int]:
         h, w = (int(x) for x in text.lower().split("x"))
     except ValueError:
         raise argparse.ArgumentTypeError(f"resolution must look like HxW, e.g. 88x200, got {text!r}") from None
-    if not (16 <= h <= 1024 and 16 <= w <= 1024):
-        raise argparse.ArgumentTypeError(f"resolution {h}x{w} is outside 16..1024 px per side")
+    from vtg_gym.sensors.camera import CameraConfig
+
+    try:  # the camera's own limits, not a second copy of them
+        CameraConfig(height=h, width=w)
+    except ValueError as e:
+        raise argparse.ArgumentTypeError(str(e)) from None
     return h, w
 
 
@@ -124,11 +128,6 @@ def config_from_args(args: argparse.Namespace) -> CollectConfig:
         raise ValueError(f"--noise-period must exceed the longest perturbation (1.0 s), got {args.noise_period}")
     traffic = split_names(args.traffic)
     kinds = available_traffic()
-    if traffic != ["all"]:
-        missing = [t for t in traffic if t not in kinds and t in ("dynamic",)]
-        if missing:
-            raise ValueError(f"--traffic: {missing} is not available in this install (vtg_gym.traffic.dynamic "
-                             f"is missing); available traffic kinds are {kinds}: pass --traffic empty")
     return CollectConfig(
         towns=pick(split_names(args.towns), available_towns(), "town", "--towns"),
         vehicles=pick(split_names(args.vehicles), sorted(VEHICLES), "vehicle", "--vehicles"),

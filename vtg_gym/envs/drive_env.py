@@ -15,8 +15,8 @@ anything, in time.
 | ``command`` | Discrete(3) | 0 turn left, 1 turn right, 2 keep straight |
 | ``odometry`` | Box((-5000, -5000, -pi), (5000, 5000, pi), (3,), float32) | x, y [m] and yaw [rad] relative to the episode's start pose (x forward, y left at the start) |
 
-The history of past frames and motions (12 frames for VTGNet) is the agent's business: see
-``vtg_gym.wrappers.History``.
+The history of past frames and motions (12 frames for VTGNet) is the agent's business (VTGNet's
+driver keeps its own rolling buffer of frame features and motions: ``agents.driving``).
 
 With ``observation="state"`` the observation is instead a ``Box(-10, 10, (18,), float32)`` of
 kinematic features for privileged RL (nothing is rendered): speed, lane offset and heading error, the
@@ -144,7 +144,6 @@ class DriveEnv(gym.Env):
         self._warned_clip = False
         self.route: Route | None = None
         self._episodes = 0
-        self._last_image: np.ndarray | None = None
         self._blank: np.ndarray | None = None
 
     # -- episode ---------------------------------------------------------------------------------
@@ -167,7 +166,6 @@ class DriveEnv(gym.Env):
         self._start = (start_xy.copy(), start_yaw)
         self._s = 0.0
         self._t = 0.0
-        self._steps = 0
         self._episodes += 1
         self.time_limit_s = cfg.time_limit_s(self.route.length)
         state = self.world.ego_state()
@@ -184,7 +182,6 @@ class DriveEnv(gym.Env):
         cfg = self.config
         contact = self.world.step(float(act[0]), float(act[1]), float(act[2]), cfg.dt)
         self._t += cfg.dt
-        self._steps += 1
         state = self.world.ego_state()
         proj = self.route.project(state.position[:2], state.yaw, s_hint=self._s)
         progress = proj.s - self._s
@@ -247,7 +244,6 @@ class DriveEnv(gym.Env):
             if image is None:
                 c = self.config.camera
                 image = self._blank = np.zeros((c.height, c.width, 3), np.uint8)
-        self._last_image = image
         (x0, y0), yaw0 = self._start
         c, s = np.cos(yaw0), np.sin(yaw0)
         dx, dy = state.position[0] - x0, state.position[1] - y0

@@ -26,12 +26,6 @@ class Obstacle:
     path: tuple[tuple[float, float], ...] = ()
 
 
-class TrafficContext(Protocol):
-    """What traffic may know of the world: the client, the town and the ego vehicle's state."""
-
-    client: int
-
-
 class Traffic(Protocol):
     """Other road users. ``body_classes`` maps each PyBullet body it owns to its collision class."""
 

@@ -16,4 +16,3 @@ class CollisionClass(IntEnum):
         return self.name.lower()
 
 
-COLLISION_NAMES = [c.label for c in CollisionClass]

@@ -1,4 +1,4 @@
-"""Gymnasium wrappers of the driving env: AddNoise steering perturbations and History frame stacks."""
+"""Gymnasium wrappers of the driving env: AddNoise steering perturbations."""
 
 from vtg_gym.wrappers.add_noise import AddNoise, NoiseConfig, NoiseEvent
 
