@@ -23,6 +23,7 @@ import torch
 from agents.closed_loop.tracker import TRAJECTORY_DT_S, TrajectoryTracker, YawRate, gains_for
 from agents.data.frames import to_model_frames
 from agents.driving.planner import planner_for
+from agents.registry import get as get_model
 from agents.release import released
 from agents.train.checkpoint import load_model
 
@@ -54,7 +55,8 @@ class TrajectoryAgent:
         self.model, doc = load_model(checkpoint)
         self.model_name = doc["model"]["name"]
         try:
-            self.planner = planner_for(self.model, straight_history, current_frame_only)
+            self.planner = planner_for(self.model, get_model(self.model_name).task, straight_history,
+                                       current_frame_only)
         except ValueError:
             raise ValueError(f"{checkpoint} holds {self.model_name!r}, not a trajectory model (use --agent cilrs)") from None
         self.tracker: TrajectoryTracker | None = None
@@ -107,7 +109,7 @@ class ControlAgent:
         checkpoint = checkpoint or str(released(release))
         self.model, doc = load_model(checkpoint)
         self.model_name = doc["model"]["name"]
-        if hasattr(self.model, "decode") or hasattr(self.model, "lane_head"):
+        if get_model(self.model_name).task != "control":
             raise ValueError(f"{checkpoint} holds trajectory model {self.model_name!r} (use --agent vtgnet)")
         cfg = self.model.config
         self.size = (cfg.input_height, cfg.input_width)

@@ -78,12 +78,13 @@ class FramePlannerDriver:
         return TrajectoryOutput(out.trajectory, None, None)
 
 
-def planner_for(model: torch.nn.Module, straight_history: bool = False,
+def planner_for(model: torch.nn.Module, task: str, straight_history: bool = False,
                 current_frame_only: bool = False) -> TrajectoryPlanner | FramePlannerDriver:
-    """The driving-time planner of a trajectory model: windowed (VTGNet, baselines) or single-frame
-    (which has no history: ``straight_history`` and ``current_frame_only`` do not apply)."""
-    if hasattr(model, "decode"):
+    """The driving-time planner of a trajectory model, by its registered ``task``
+    (``agents.registry.ModelSpec.task``): windowed ("trajectory": VTGNet, baselines) or single-frame
+    ("frame": no history, so ``straight_history`` and ``current_frame_only`` do not apply)."""
+    if task == "trajectory":
         return TrajectoryPlanner(model, straight_history, current_frame_only)
-    if hasattr(model, "lane_head"):
+    if task == "frame":
         return FramePlannerDriver(model)
-    raise ValueError(f"{type(model).__name__} is not a trajectory model")
+    raise ValueError(f"{type(model).__name__} ({task} model) is not a trajectory model")
