@@ -1,13 +1,14 @@
 """Choose a learned agent's checkpoint closed loop, on validation episodes the benchmark never uses.
 
     python -m experiments.select_checkpoint --candidate e1=RUNS/vtgnet/epoch_1.pt e2=RUNS/vtgnet/epoch_2.pt \
-        [--agent vtgnet] [--tasks TrainingConditions-Empty NewVehicleTown-Empty] [--episodes-per-task 20] \
+        [--agent vtgnet] [--tasks TASK ...] [--episodes-per-task 10] \
         [--seed 100] [--runs RUNS/select] [--workers 2] [--copy-best RUNS/vtgnet/selected.pt]
 
 A lower validation loss need not drive better: on this suite VTGNet's third epoch lowered it from
 2.87 to 2.30 and fell from 50% to 5% on Train Empty. So the checkpoint is chosen the way it is judged,
 by driving, but on episodes of another seed (default 100; Table IV uses 0), so the choice is not
-tuned on the test episodes. Each candidate runs the chosen tasks with ``python -m vtg_gym.benchmark``
+tuned on the test episodes, and on every task by default (a subset chose wrong: see
+``DEFAULT_TASKS``). Each candidate runs the chosen tasks with ``python -m vtg_gym.benchmark``
 into ``RUNS/<name>`` (resumable: a rerun skips finished episodes); the one with the highest mean
 success over the tasks wins, ties broken by the mean route completion. The table is printed and
 written to ``RUNS/selection.md``, the choice to ``RUNS/selection.json``.
@@ -21,7 +22,11 @@ import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 
-DEFAULT_TASKS = ("TrainingConditions-Empty", "NewVehicleTown-Empty")
+from vtg_gym.benchmark.tasks import TASKS
+
+#: Every task of the grid: choosing on two (Train Empty, NewVeh&Town Empty) picked VTGNet's epoch 4 at
+#: 65 / 40 against the epoch soup's 55 / 40, and on the other four the soup won 35% to 12.5% (10 each).
+DEFAULT_TASKS = tuple(TASKS)
 
 
 @dataclass
@@ -34,7 +39,7 @@ class SelectConfig:
     """The agent that drives each checkpoint (its factory takes ``checkpoint``)."""
     tasks: tuple[str, ...] = DEFAULT_TASKS
     """Benchmark tasks to choose on."""
-    episodes_per_task: int = 20
+    episodes_per_task: int = 10
     """Episodes per task and candidate."""
     seed: int = 100
     """Benchmark seed of the validation episodes (Table IV uses 0: keep them apart)."""
@@ -50,8 +55,6 @@ class SelectConfig:
     """No progress bars."""
 
     def __post_init__(self) -> None:
-        from vtg_gym.benchmark.tasks import TASKS
-
         names = []
         for c in self.candidate:
             name, sep, path = c.partition("=")
