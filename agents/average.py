@@ -6,9 +6,9 @@ Closed-loop driving swings from epoch to epoch while the validation loss barely 
 suite: 50% on Train Empty after epoch 2, 5% after epoch 3); the uniform average of the weights of
 several epochs of one run (Izmailov et al. 2018, stochastic weight averaging) lands in a flatter
 place than any one of them. Every floating-point tensor is averaged (batch-norm statistics too);
-batch-norm counters take the largest; the other tensors (flags) must agree and are kept. The checkpoints must hold the same model with the same config; the result is a
-weights-only checkpoint like ``best.pt``, loadable by ``--agent vtgnet --agent-kwargs
-'{"checkpoint": "OUT.pt"}'``.
+batch-norm counters take the largest; the other tensors (flags) must agree and are kept. The
+checkpoints must hold the same model with the same config; the result is a weights-only checkpoint
+like ``best.pt``, loadable by ``--agent vtgnet --agent-kwargs '{"checkpoint": "OUT.pt"}'``.
 """
 
 from __future__ import annotations
@@ -18,7 +18,7 @@ from pathlib import Path
 
 import torch
 
-from agents.train.checkpoint import CheckpointError, atomic_save, read_checkpoint, state_digest
+from agents.train.checkpoint import CheckpointError, read_checkpoint, save_state
 
 
 def average_checkpoints(paths: list[str | Path], out: str | Path) -> Path:
@@ -44,11 +44,8 @@ def average_checkpoints(paths: list[str | Path], out: str | Path) -> Path:
             if not all(torch.equal(x, t) for x in tensors[1:]):
                 raise CheckpointError(f"non-float tensor {key!r} differs between the checkpoints")
             state[key] = t.clone()
-    name, cfg = first["model"]["name"], first["model"]["config"]
-    doc = {"format": first["format"], "version": first["version"], "model": first["model"], "state_dict": state,
-           "digest": state_digest(name, cfg, state),
-           "train": {"averaged_from": [str(p) for p in paths], "optimizer": None}}
-    return atomic_save(doc, Path(out))
+    return save_state(out, first["model"]["name"], first["model"]["config"], state,
+                      {"averaged_from": [str(p) for p in paths], "optimizer": None})
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -22,7 +22,6 @@ at 1.1 s says where the plan leaves the expert's.
 from __future__ import annotations
 
 import csv
-import json
 import math
 import sys
 from dataclasses import dataclass
@@ -104,10 +103,9 @@ def replay(cfg: ReplayConfig, echo=print) -> tuple[dict, list[dict[str, float]]]
     from vtg_gym.benchmark.tasks import task_episodes
     from vtg_gym.collect.envs import EnvCache
     from vtg_gym.expert import ExpertAgent
+    from vtg_gym.strict import json_object
 
-    kwargs = json.loads(cfg.agent_kwargs)
-    if not isinstance(kwargs, dict):
-        raise ValueError(f"--agent-kwargs must be a JSON object, got {cfg.agent_kwargs!r}")
+    kwargs = json_object(cfg.agent_kwargs, "--agent-kwargs")
     bench = BenchmarkConfig(agent=cfg.agent, agent_kwargs=kwargs, seed=cfg.seed)
     episode = task_episodes(cfg.task, cfg.episodes_per_task, cfg.seed)[cfg.index]
     agent = make_agent(cfg.agent, **kwargs)

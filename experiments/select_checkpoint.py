@@ -23,6 +23,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from vtg_gym.benchmark.tasks import TASKS
+from vtg_gym.strict import json_object
 
 #: Every task of the grid: choosing on two (Train Empty, NewVeh&Town Empty) picked VTGNet's epoch 4 at
 #: 65 / 40 against the epoch soup's 55 / 40, and on the other four the soup won 35% to 12.5% (10 each).
@@ -70,12 +71,13 @@ class SelectConfig:
             raise ValueError(f"unknown tasks {unknown}; tasks are {list(TASKS)}")
         if self.episodes_per_task < 1 or self.workers < 1:
             raise ValueError("--episodes-per-task and --workers must be >= 1")
-        if not isinstance(json.loads(self.agent_kwargs), dict):
-            raise ValueError(f"--agent-kwargs must be a JSON object, got {self.agent_kwargs!r}")
+        json_object(self.agent_kwargs, "--agent-kwargs")
 
     @property
     def candidates(self) -> dict[str, str]:
-        return {c.split("=", 1)[0]: str(Path(c.split("=", 1)[1]).expanduser()) for c in self.candidate}
+        """Candidate name -> checkpoint path (``~`` expanded)."""
+        pairs = (c.partition("=") for c in self.candidate)
+        return {name: str(Path(path).expanduser()) for name, _, path in pairs}
 
 
 def score(results: dict[str, dict], tasks: tuple[str, ...]) -> tuple[float, float]:
@@ -101,7 +103,7 @@ def select(cfg: SelectConfig) -> str:
     from vtg_gym.benchmark.runner import BenchmarkConfig, run_benchmark
 
     runs = Path(cfg.runs)
-    extra = json.loads(cfg.agent_kwargs)
+    extra = json_object(cfg.agent_kwargs, "--agent-kwargs")
     results, scores = {}, {}
     for name, path in cfg.candidates.items():
         print(f"== {name}: {path}", flush=True)

@@ -24,17 +24,7 @@ from agents.dataclass_cli import as_dict, parse
 from agents.rl.envs import TaskEnv
 from vtg_gym.benchmark.tasks import TASKS
 from vtg_gym.sb3_agent import ALGOS, algo_class, save_model
-
-
-def json_object(text: str, flag: str) -> dict[str, Any]:
-    """``text`` parsed as a JSON object; a ValueError naming ``flag`` otherwise."""
-    try:
-        value = json.loads(text)
-    except json.JSONDecodeError as e:
-        raise ValueError(f"{flag} is not JSON: {e}") from e
-    if not isinstance(value, dict):
-        raise ValueError(f"{flag} must be a JSON object, got {text!r}")
-    return value
+from vtg_gym.strict import json_object
 
 
 @dataclass

@@ -50,17 +50,21 @@ def state_digest(name: str, config: dict[str, Any], state_dict: dict[str, torch.
 def save_checkpoint(path: str | os.PathLike, model_name: str, model_config: Any, model: nn.Module,
                     train_state: dict[str, Any] | None = None) -> Path:
     """Write ``path`` atomically (temporary file, fsync, rename)."""
-    path = Path(path)
-    cfg = as_dict(model_config)
     state = {k: v.detach().cpu() for k, v in model.state_dict().items()}
+    return save_state(path, model_name, as_dict(model_config), state, train_state)
+
+
+def save_state(path: str | os.PathLike, model_name: str, config: dict[str, Any], state: dict[str, torch.Tensor],
+               train_state: dict[str, Any] | None = None) -> Path:
+    """Write a checkpoint of a state dict (``config`` as a plain dict), with its digest, atomically."""
     doc = {
         "format": FORMAT, "version": VERSION,
-        "model": {"name": model_name, "config": cfg},
+        "model": {"name": model_name, "config": config},
         "state_dict": state,
-        "digest": state_digest(model_name, cfg, state),
+        "digest": state_digest(model_name, config, state),
         "train": train_state or {},
     }
-    return atomic_save(doc, path)
+    return atomic_save(doc, Path(path))
 
 
 def atomic_save(doc: dict[str, Any], path: Path) -> Path:

@@ -10,7 +10,7 @@ import time
 
 from vtg_gym.benchmark.tasks import TASK_ALIASES, TASKS, parse_tasks
 from vtg_gym.collect.pool import interrupt_on_signals
-from vtg_gym.strict import positive_int
+from vtg_gym.strict import json_object, positive_int
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -48,9 +48,7 @@ def main(argv: list[str] | None = None) -> int:
     from vtg_gym.agent import agent_spec
     from vtg_gym.benchmark.runner import BenchmarkConfig, BenchmarkError, run_benchmark
     try:
-        kwargs = json.loads(args.agent_kwargs)
-        if not isinstance(kwargs, dict):
-            raise ValueError(f"--agent-kwargs must be a JSON object, got {args.agent_kwargs!r}")
+        kwargs = json_object(args.agent_kwargs, "--agent-kwargs")
         names = [x for v in args.tasks for x in v.split(",") if x]
         tasks = parse_tasks(names)
         if args.noise_period <= 1.0:
