@@ -103,6 +103,38 @@ def test_init_from_loads_a_model_or_a_policy_file_and_refuses_a_network_that_doe
     env.close()
 
 
+def test_init_from_a_shorter_state_vector_widens_the_first_layers_and_acts_the_same(tmp_path):
+    """A model trained before features were appended to ``state`` starts a new run acting exactly as it
+    did: the new inputs get zero weights."""
+    import gymnasium as gym
+    import torch
+    from stable_baselines3 import PPO
+
+    import vtg_gym  # noqa: F401
+    from agents.rl.train_sb3 import init_weights
+    from vtg_gym.envs.state_obs import STATE_SIZE
+
+    env = gym.make("vtg_gym/Drive-v0", observation="state")
+    old = 18
+    short_env = gym.wrappers.TransformObservation(env, lambda o: o[:old])
+    short_env.observation_space = gym.spaces.Box(-10.0, 10.0, (old,), np.float32)
+    source = PPO("MlpPolicy", short_env, policy_kwargs={"net_arch": [16, 16]}, n_steps=32, seed=1)
+    source.save(tmp_path / "old.zip")
+    model = PPO("MlpPolicy", env, policy_kwargs={"net_arch": [16, 16]}, n_steps=32, seed=2)
+    init_weights(model, tmp_path / "old.zip")
+    first = model.policy.state_dict()["mlp_extractor.policy_net.0.weight"]
+    assert first.shape == (16, STATE_SIZE) and torch.all(first[:, old:] == 0)
+    obs = np.random.default_rng(0).uniform(-1, 1, (5, STATE_SIZE)).astype(np.float32)
+    with torch.no_grad():
+        a_new = model.policy.get_distribution(torch.as_tensor(obs)).distribution.mean
+        a_old = source.policy.get_distribution(torch.as_tensor(obs[:, :old])).distribution.mean
+        v_new, v_old = model.policy.predict_values(torch.as_tensor(obs)), source.policy.predict_values(
+            torch.as_tensor(obs[:, :old]))
+    torch.testing.assert_close(a_new, a_old)
+    torch.testing.assert_close(v_new, v_old)
+    env.close()
+
+
 def test_reward_weights_shape_the_training_env_only():
     """--reward replaces the training env's reward weights; the saved model's env options (what the
     benchmark builds its env with) stay the observation's alone."""

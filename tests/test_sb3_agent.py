@@ -103,3 +103,24 @@ def test_state_observation_model_in_the_benchmark(tmp_path):
                  "--tasks", "NewVehicle-Empty", "--episodes-per-task", "1", "--workers", "1", "--route-length", "60",
                  "80", "--out", str(out), "--quiet"]) == 0
     assert json.loads((out / "results.json").read_text())["NewVehicle-Empty"]["episodes"] == 1
+
+
+def test_a_model_of_an_earlier_shorter_state_vector_is_fed_its_features(tmp_path, capsys):
+    from vtg_gym.envs.state_obs import STATE_SIZE
+
+    env = gym.make("vtg_gym/Drive-v0", observation="state", traffic="empty")
+    old = STATE_SIZE - 4
+    short = gym.wrappers.TransformObservation(env, lambda o: o[:old])
+    short.observation_space = gym.spaces.Box(-10.0, 10.0, (old,), np.float32)
+    model = PPO("MlpPolicy", short, n_steps=8, batch_size=8, n_epochs=1, seed=0, device="cpu")
+    model.save(tmp_path / "old")
+    agent = SB3Agent(str(tmp_path / "old.zip"))
+    agent.reset(env)
+    assert f"the first {old} of the env's {STATE_SIZE} state features" in capsys.readouterr().out
+    obs, info = env.reset(seed=0)
+    np.testing.assert_array_equal(agent.act(obs, info), model.predict(obs[:old], deterministic=True)[0])
+    wrong = gym.spaces.Box(-5.0, 5.0, (old,), np.float32)  # not a prefix of the env's: still an error
+    agent.observation_space = wrong
+    with pytest.raises(ValueError, match="does not fit this env"):
+        agent.reset(env)
+    env.close()

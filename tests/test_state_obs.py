@@ -6,7 +6,7 @@ import pytest
 
 import vtg_gym  # noqa: F401
 from test_expert import ScriptedTraffic, straight_start  # noqa: F401  (registers scripted_test traffic)
-from vtg_gym.envs.state_obs import CORRIDOR_RANGE_M, STATE_FEATURES, STATE_SIZE
+from vtg_gym.envs.state_obs import CORRIDOR_RANGE_M, CROSSING_HORIZON_S, STATE_FEATURES, STATE_SIZE
 from vtg_gym.world.collision import CollisionClass
 
 F = {f.name: i for i, f in enumerate(STATE_FEATURES)}
@@ -29,7 +29,7 @@ def _place(env, kind, size, s_m, lateral_m, speed=0.0):
 
 
 def test_size_and_space(env):
-    assert STATE_SIZE == 18 == env.observation_space.shape[0]
+    assert STATE_SIZE == 22 == env.observation_space.shape[0]
     obs, _ = env.reset(seed=0)
     assert obs.dtype == np.float32 and env.observation_space.contains(obs)
     assert obs[F["command_left"]] + obs[F["command_right"]] + obs[F["command_straight"]] == 1.0
@@ -64,6 +64,33 @@ def test_pedestrian_walking_towards_the_ego_closes_faster(env):
     assert obs[F["vehicle_gap"]] == 1.0
 
 
+def test_a_pedestrian_walking_towards_the_lane_is_seen_before_it_is_in_the_corridor(env):
+    seed = straight_start(env.unwrapped)
+    env.reset(seed=seed)
+    spec = env.unwrapped.vehicle_spec
+    # 30 m ahead, 4 m to the left, walking right at 1.5 m/s: it enters the corridor after about
+    # (4 - ego half width - its half width) / 1.5 = 1.9 s
+    route, i = env.unwrapped.route, env.unwrapped.route.index_at(30.0)
+    yaw = float(route.yaw[i])
+    towards = -1.5 * np.array([-np.sin(yaw), np.cos(yaw)])
+    beside = route.xy[i] + 4.0 * np.array([-np.sin(yaw), np.cos(yaw)])
+    env.unwrapped.world.traffic.configure(CollisionClass.PEDESTRIAN, (0.5, 0.5), beside, yaw - np.pi / 2, towards)
+    obs = env.step(np.zeros(3, np.float32))[0]
+    assert obs[F["pedestrian_gap"]] == 1.0  # not in the corridor yet
+    t_in = obs[F["pedestrian_crossing_time"]] * CROSSING_HORIZON_S
+    assert t_in == pytest.approx((4.0 - 0.25 - spec.width_m / 2) / 1.5, abs=0.3)
+    expected_gap = 30.0 - 0.25 - spec.length_m / 2 - env.unwrapped._s
+    assert obs[F["pedestrian_crossing_gap"]] * CORRIDOR_RANGE_M == pytest.approx(expected_gap, abs=0.8)
+    assert obs[F["vehicle_crossing_gap"]] == 1.0 and obs[F["vehicle_crossing_time"]] == 1.0
+    for _ in range(8):  # about half a second later it is that much nearer its entry
+        obs = env.step(np.zeros(3, np.float32))[0]
+    assert obs[F["pedestrian_crossing_time"]] * CROSSING_HORIZON_S < t_in - 0.3
+    # walking away from the road: it never crosses
+    env.unwrapped.world.traffic.configure(CollisionClass.PEDESTRIAN, (0.5, 0.5), beside, yaw + np.pi / 2, -towards)
+    obs = env.step(np.zeros(3, np.float32))[0]
+    assert obs[F["pedestrian_crossing_gap"]] == 1.0 and obs[F["pedestrian_crossing_time"]] == 1.0
+
+
 def test_lane_offset_and_route_geometry_signs(env):
     seed = straight_start(env.unwrapped)
     env.reset(seed=seed)
@@ -92,3 +119,12 @@ def test_camera_plus_state_holds_the_same_vector():
         b.close()
     with pytest.raises(ValueError, match=r"unknown observation 'lidar'; valid choices are \['camera', 'state'"):
         gym.make("vtg_gym/Drive-v0", observation="lidar")
+
+
+def test_the_readme_table_is_the_feature_table():
+    from pathlib import Path
+
+    from vtg_gym.envs.state_obs import feature_table
+
+    readme = (Path(__file__).resolve().parents[1] / "README.md").read_text()
+    assert feature_table() in readme and f"({STATE_SIZE},), float32)" in readme

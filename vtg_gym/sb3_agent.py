@@ -14,7 +14,9 @@
 The agent drives deterministically. The env options the model was trained with travel with it: a
 model saved by :func:`save_model` carries its ``vtg_env_options``; otherwise the camera size is read
 from its observation space. ``reset(env)`` checks the model's observation and action spaces against
-the env's and raises ValueError naming every key that differs.
+the env's and raises ValueError naming every key that differs. A model trained on an earlier, shorter
+``state`` vector (features are only ever appended, ``vtg_gym.envs.state_obs``) is fed the first
+features it knows, with a note.
 
 SB3 and imitation files are pickles (SB3's own ``load`` runs cloudpickle): load only files you trust.
 Needs the ``rl`` extra (``pip install "vtg_gym[rl]"``).
@@ -141,6 +143,19 @@ def _same_box(a: gym.Space, b: gym.Space) -> bool:
     return a == b
 
 
+def _state_prefix(model_space: gym.Space, env_space: gym.Space) -> int | None:
+    """How many leading ``state`` features a model trained on an earlier, shorter vector takes (None:
+    the spaces are not two 1-D state boxes, the model's the shorter)."""
+    if not (isinstance(model_space, gym.spaces.Box) and isinstance(env_space, gym.spaces.Box)):
+        return None
+    if len(model_space.shape) != 1 or len(env_space.shape) != 1 or model_space.dtype != env_space.dtype:
+        return None
+    n = model_space.shape[0]
+    if n >= env_space.shape[0] or not np.array_equal(model_space.low, env_space.low[:n]):
+        return None
+    return n if np.array_equal(model_space.high, env_space.high[:n]) else None
+
+
 def space_mismatches(model_space: gym.Space, env_space: gym.Space) -> list[str]:
     """What differs between a model's observation space and an env's (empty: they fit)."""
     if isinstance(model_space, gym.spaces.Dict) and isinstance(env_space, gym.spaces.Dict):
@@ -180,6 +195,7 @@ class SB3Agent:
         self.action_space = self.policy.action_space
         key = _image_key(self.observation_space)
         self.needs_camera = key is not None
+        self._take: int | None = None  # leading state features to feed (an older, shorter vector)
         space = self.observation_space
         if "observation" not in self.env_options:
             if isinstance(space, gym.spaces.Box) and len(space.shape) == 1:
@@ -192,7 +208,12 @@ class SB3Agent:
             self.env_options["camera"] = {"height": int(h), "width": int(w)}
 
     def reset(self, env: gym.Env) -> None:  # noqa: D102
-        problems = space_mismatches(self.observation_space, env.observation_space)
+        take = _state_prefix(self.observation_space, env.observation_space)
+        if take is not None and take != self._take:
+            print(f"SB3 model {self.path} was trained on the first {take} of the env's "
+                  f"{env.observation_space.shape[0]} state features: it is fed those")
+        self._take = take
+        problems = [] if take is not None else space_mismatches(self.observation_space, env.observation_space)
         if self.action_space != env.action_space:
             problems.append(f"action space: model {self.action_space}, env {env.action_space}")
         if problems:
@@ -200,5 +221,7 @@ class SB3Agent:
                              + " (train it on the benchmark's observation, or pass the env options it used)")
 
     def act(self, obs: Any, info: dict[str, Any]) -> np.ndarray:  # noqa: D102
+        if self._take is not None:
+            obs = np.asarray(obs)[..., :self._take]
         action, _ = self.policy.predict(obs, deterministic=self.deterministic)
         return np.asarray(action, np.float32).reshape(3)

@@ -113,12 +113,31 @@ def make_env(cfg: RLConfig, rank: int) -> TaskEnv:
 
 
 def init_weights(model: Any, path: Path) -> None:
-    """Load ``path``'s policy weights into ``model`` (see ``--init-from``); ValueError if they do not fit."""
+    """Load ``path``'s policy weights into ``model`` (see ``--init-from``); ValueError if they do not fit.
+
+    A source trained on a shorter ``state`` vector (an earlier layout: new features are only ever
+    appended, ``vtg_gym.envs.state_obs``) is *widened*: every first-layer weight on the observation gets
+    zero columns for the new features, so the model starts out acting exactly as the source and learns
+    to use them (the function-preserving growth of Net2Net, Chen et al. 2016)."""
+    import torch
+
     from vtg_gym.sb3_agent import SB3Agent
 
     source = SB3Agent(str(path)).policy
+    state = source.state_dict()
+    old_space, new_space = source.observation_space, model.policy.observation_space
+    old_n, new_n = old_space.shape[0] if len(old_space.shape) == 1 else 0, new_space.shape[0] if len(
+        new_space.shape) == 1 else 0
+    target = model.policy.state_dict()
+    if old_n and new_n > old_n:
+        for key, w in state.items():
+            want = target.get(key)
+            if want is not None and w.ndim == 2 and w.shape[1] == old_n and want.shape == (w.shape[0], new_n):
+                state[key] = torch.cat([w, torch.zeros(w.shape[0], new_n - old_n, dtype=w.dtype)], dim=1)
+        print(f"--init-from {path}: widened its {old_n} observation inputs to {new_n} "
+              f"(features {old_n}..{new_n - 1} start at zero weight)")
     try:
-        model.policy.load_state_dict(source.state_dict())
+        model.policy.load_state_dict(state)
     except RuntimeError as e:
         raise ValueError(f"--init-from {path}: its network does not fit this model's ({e}); "
                          "pass the same net_arch in --algo-kwargs' policy_kwargs") from e

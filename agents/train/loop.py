@@ -18,7 +18,6 @@ from pathlib import Path
 from typing import Any
 
 import torch
-from tqdm import tqdm
 
 from agents import registry
 from agents.data.offline import OfflineData
@@ -28,6 +27,7 @@ from agents.train.checkpoint import CheckpointError, model_from_checkpoint, read
 from agents.train.config import TrainConfig
 from agents.train.csv_log import CsvLog
 from agents.train.tasks import TASKS
+from vtg_gym.progress import progress_bar
 
 BEST, LAST = "best.pt", "last.pt"
 EPOCH_FIELDS = ["epoch", "step", "train_loss", "val_loss", "best_val", "samples_per_s", "epoch_s", "lr"]
@@ -177,8 +177,8 @@ def run_training(cfg: TrainConfig, model_cfg: Any | None = None, log: Callable[[
             epoch_start = time.perf_counter()
             done_samples = 0
             window_loss, window_n, window_t = 0.0, 0, time.perf_counter()
-            bar = tqdm(total=len(plan), initial=state["batch_in_epoch"], disable=not cfg.progress,
-                       desc=f"{spec.name} epoch {epoch + 1}/{cfg.epochs}", unit="batch", leave=False)
+            bar = progress_bar(len(plan), initial=state["batch_in_epoch"], disable=not cfg.progress,
+                               desc=f"{spec.name} epoch {epoch + 1}/{cfg.epochs}", unit="batch", leave=False)
             hit_max = False
             for i in range(state["batch_in_epoch"], len(plan)):
                 batch = task.batch(data, plan[i])

@@ -29,6 +29,7 @@ from vtg_gym.benchmark.metrics import aggregate, format_table
 from vtg_gym.benchmark.tasks import TASKS, BenchmarkEpisode, task_episodes
 from vtg_gym.collect.envs import EnvCache, require_traffic
 from vtg_gym.collect.pool import run_jobs
+from vtg_gym.progress import progress_bar
 from vtg_gym.wrappers.add_noise import NoiseConfig
 
 JOB = "vtg_gym.benchmark.runner:run_episode"
@@ -200,10 +201,7 @@ def run_benchmark(out: str | Path, cfg: BenchmarkConfig, workers: int = 1, progr
     todo = [ep for ep in episodes if ep.key not in rows]
     bar = None
     if progress:
-        from tqdm import tqdm
-
-        bar = tqdm(total=len(episodes), initial=len(rows), unit="ep", desc=f"benchmark {cfg.agent}",
-                   dynamic_ncols=True, file=sys.stderr)
+        bar = progress_bar(len(episodes), initial=len(rows), unit="ep", desc=f"benchmark {cfg.agent}")
     t0 = time.perf_counter()
     interrupted = False
     try:

@@ -11,6 +11,7 @@ from vtg_gym.collect.plan import CollectConfig
 from vtg_gym.collect.pool import run_jobs
 from vtg_gym.collect.summary import format_summary, summarize
 from vtg_gym.dataset.store import create, episode_ids, read_attrs, read_meta, remove_stale_temporaries
+from vtg_gym.progress import progress_bar
 
 JOB = "vtg_gym.collect.episode:record_episode"
 
@@ -65,9 +66,7 @@ def collect(out: str | Path, cfg: CollectConfig, workers: int = 1, resume: bool 
     todo = [s for s in plan if s.episode_id not in done]
     bar = None
     if progress:
-        from tqdm import tqdm
-
-        bar = tqdm(total=len(plan), initial=len(done), unit="ep", desc="collect", dynamic_ncols=True, file=sys.stderr)
+        bar = progress_bar(len(plan), initial=len(done), unit="ep", desc="collect")
     frames, ran, interrupted = 0, 0, False
     t0 = time.perf_counter()
     try:

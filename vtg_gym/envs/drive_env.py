@@ -18,7 +18,7 @@ anything, in time.
 The history of past frames and motions (12 frames for VTGNet) is the agent's business (VTGNet's
 driver keeps its own rolling buffer of frame features and motions: ``agents.driving``).
 
-With ``observation="state"`` the observation is instead a ``Box(-10, 10, (18,), float32)`` of
+With ``observation="state"`` the observation is instead a ``Box(-10, 10, (22,), float32)`` of
 kinematic features for privileged RL (nothing is rendered): speed, lane offset and heading error, the
 route's relative heading and lateral position 5, 10, 20 and 30 m ahead, the command one-hot, and gap
 and closing speed to the nearest vehicle and pedestrian in the ego's corridor, each divided by a

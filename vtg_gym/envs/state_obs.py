@@ -8,6 +8,14 @@ frame (x forward, y left). The *corridor* is the route's lane, as wide as the eg
 user, from the ego's front bumper to ``CORRIDOR_RANGE_M`` ahead; a road user in it is the nearest by
 gap along the route, per kind (vehicle, pedestrian). With none, the gap reads 1 (``CORRIDOR_RANGE_M``)
 and the closing speed 0.
+
+A road user *crossing into* the corridor is one outside it now whose predicted footprint (along its
+``Obstacle.path`` when the traffic tells it, else at constant velocity: ``vtg_gym.expert.paths.predict``)
+enters the corridor within ``CROSSING_HORIZON_S``: per kind, the one that enters first gives the gap
+along the route to where it enters and the time until it does. With none, both read 1. These are the
+features that let a policy see a pedestrian stepping out, or a car about to cross a junction, before it
+is in the way (the last four rows, appended so a policy trained on the first 18 can be widened, see
+``agents.rl.train_sb3.init_weights``).
 """
 
 from __future__ import annotations
@@ -16,6 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from vtg_gym.expert.paths import predict
 from vtg_gym.geometry import wrap_angle
 from vtg_gym.routing.route import Route
 from vtg_gym.traffic.base import Obstacle
@@ -26,6 +35,9 @@ from vtg_gym.world.collision import CollisionClass
 AHEAD_M = (5.0, 10.0, 20.0, 30.0)  #: route look-ahead distances [m]
 CORRIDOR_RANGE_M = 50.0  #: how far ahead road users count [m]
 STATE_BOUND = 10.0  #: every feature is clipped to +-this
+CROSSING_HORIZON_S = 4.0  #: how far ahead in time a road user's crossing into the corridor counts [s]
+CROSSING_STEP_S = 0.25  #: the time step of that prediction [s]
+_KINDS = (("vehicle", CollisionClass.VEHICLE), ("pedestrian", CollisionClass.PEDESTRIAN))
 
 
 @dataclass(frozen=True)
@@ -48,11 +60,17 @@ def _features() -> tuple[StateFeature, ...]:
         rows.append(StateFeature(f"route_y_{d:g}m", "m", d, f"lateral position (body y) of the route point {d:g} m ahead"))
     rows += [StateFeature(f"command_{c}", "1", 1.0, f"1 when the command is {c}, else 0")
              for c in ("left", "right", "straight")]
-    for kind in ("vehicle", "pedestrian"):
+    for kind, _ in _KINDS:
         rows.append(StateFeature(f"{kind}_gap", "m", CORRIDOR_RANGE_M,
                                  f"bumper-to-body gap to the nearest {kind} in the corridor (1: none)"))
         rows.append(StateFeature(f"{kind}_closing_speed", "m/s", 10.0,
                                  f"ego speed minus that {kind}'s speed along the route (0: none)"))
+    for kind, _ in _KINDS:
+        rows.append(StateFeature(f"{kind}_crossing_gap", "m", CORRIDOR_RANGE_M,
+                                 f"gap along the route to where the first {kind} to cross into the corridor "
+                                 "enters it (1: none)"))
+        rows.append(StateFeature(f"{kind}_crossing_time", "s", CROSSING_HORIZON_S,
+                                 f"time until that {kind} enters the corridor (1: none within the horizon)"))
     return tuple(rows)
 
 
@@ -87,6 +105,42 @@ def _nearest_in_corridor(route: Route, s_ego: float, ego: VehicleState, spec: Ve
     return best
 
 
+def _first_crossing(route: Route, s_ego: float, ego: VehicleState, spec: VehicleSpec,
+                    obstacles: list[Obstacle], kind: CollisionClass) -> tuple[float, float]:
+    """(gap [m], time [s]) to the first road user of ``kind`` predicted to cross into the corridor."""
+    best = (CORRIDOR_RANGE_M, CROSSING_HORIZON_S)
+    front = s_ego + spec.length_m / 2
+    lo = int(np.searchsorted(route.s, front))
+    hi = int(np.searchsorted(route.s, front + CORRIDOR_RANGE_M))
+    if hi - lo < 2:
+        return best
+    pts, yaw, s = route.xy[lo:hi], route.yaw[lo:hi], route.s[lo:hi]
+    tangent = np.stack([np.cos(yaw), np.sin(yaw)], 1)
+    times = np.arange(0.0, CROSSING_HORIZON_S + 1e-9, CROSSING_STEP_S)
+    for ob in obstacles:
+        if ob.kind != kind:
+            continue
+        reach = CORRIDOR_RANGE_M + float(np.hypot(*ob.velocity)) * CROSSING_HORIZON_S + ob.length
+        if np.linalg.norm(np.asarray(ob.position, float) - ego.position[:2]) > reach:
+            continue
+        centres, ob_yaw = predict(ob, times)  # J x 2, J
+        near = np.argmin(np.linalg.norm(centres[:, None, :] - pts[None, :, :], axis=2), axis=1)
+        rel, t_near = centres - pts[near], tangent[near]
+        lateral = np.abs(t_near[:, 0] * rel[:, 1] - t_near[:, 1] * rel[:, 0])
+        along = t_near[:, 0] * rel[:, 0] + t_near[:, 1] * rel[:, 1]
+        c, sn = np.abs(np.cos(ob_yaw - yaw[near])), np.abs(np.sin(ob_yaw - yaw[near]))
+        half_across = sn * ob.length / 2 + c * ob.width / 2
+        half_along = c * ob.length / 2 + sn * ob.width / 2
+        inside = (lateral < spec.width_m / 2 + half_across) & (np.abs(along) < half_along + 1.0)
+        if inside[0] or not inside.any():
+            continue  # in the corridor now (the gap features above) or never within the horizon
+        j = int(np.argmax(inside))
+        gap = max(float(s[near[j]] + along[j] - half_along[j] - front), 0.0)
+        if (times[j], gap) < (best[1], best[0]):
+            best = (gap, float(times[j]))
+    return best
+
+
 def state_vector(route: Route, s_ego: float, lateral: float, heading_error: float, command: int,
                  ego: VehicleState, spec: VehicleSpec, obstacles: list[Obstacle]) -> np.ndarray:
     """The ``STATE_FEATURES`` of one step, scaled and clipped, float32[STATE_SIZE]."""
@@ -97,8 +151,10 @@ def state_vector(route: Route, s_ego: float, lateral: float, heading_error: floa
         dx, dy = route.xy[i] - ego.position[:2]
         values += [wrap_angle(route.yaw[i] - ego.yaw), -s * dx + c * dy]
     values += [float(command == k) for k in range(3)]
-    for kind in (CollisionClass.VEHICLE, CollisionClass.PEDESTRIAN):
+    for _, kind in _KINDS:
         values += list(_nearest_in_corridor(route, s_ego, ego, spec, obstacles, kind))
+    for _, kind in _KINDS:
+        values += list(_first_crossing(route, s_ego, ego, spec, obstacles, kind))
     out = np.asarray(values, np.float64) / _SCALES
     return np.clip(out, -STATE_BOUND, STATE_BOUND).astype(np.float32)
 

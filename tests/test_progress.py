@@ -1,0 +1,31 @@
+"""vtg_gym.progress: a bar in a terminal, a few plain lines in a log."""
+
+import io
+
+from vtg_gym.progress import progress_bar
+
+
+class _Tty(io.StringIO):
+    def isatty(self):
+        return True
+
+
+def test_a_log_gets_one_line_per_update_and_no_flood():
+    log = io.StringIO()
+    bar = progress_bar(1000, desc="train", unit="batch", stream=log)
+    for _ in range(1000):
+        bar.update(1)
+    bar.close()
+    text = log.getvalue()
+    assert "\r" not in text
+    lines = text.splitlines()
+    assert 1 <= len(lines) <= 3 and "1000/1000" in lines[-1] and lines[-1].startswith("train")
+
+
+def test_a_terminal_gets_the_redrawn_bar():
+    tty = _Tty()
+    bar = progress_bar(50, desc="collect", stream=tty, mininterval=0)
+    for _ in range(50):
+        bar.update(1)
+    bar.close()
+    assert tty.getvalue().count("\r") > 10

@@ -1,0 +1,43 @@
+"""Progress bars that suit both a terminal and a log file.
+
+On a terminal it is tqdm's bar, redrawn in place. When the stream is not a terminal (``nohup``, a
+redirected log, CI) the bar would write one ``\\r``-separated update per tenth of a second into the
+log; there it writes one plain line every ``LOG_INTERVAL_S`` instead.
+"""
+
+from __future__ import annotations
+
+import sys
+from typing import IO, Any
+
+LOG_INTERVAL_S = 60.0  #: time between two progress lines in a log [s]
+
+
+class _Lines:
+    """A text stream that turns tqdm's carriage returns into line breaks (one update, one line)."""
+
+    def __init__(self, stream: IO[str]):
+        self._stream = stream
+
+    def write(self, text: str) -> int:
+        lines = [part for part in text.replace("\r", "\n").split("\n") if part.strip()]
+        if lines:
+            self._stream.write("\n".join(lines) + "\n")
+        return len(text)
+
+    def flush(self) -> None:
+        self._stream.flush()
+
+
+def progress_bar(total: int, *, initial: int = 0, desc: str = "", unit: str = "it", disable: bool = False,
+                 stream: IO[str] | None = None, **options: Any):
+    """A ``tqdm`` bar on ``stream`` (stderr by default) that does not flood a log (module docstring)."""
+    from tqdm import tqdm
+
+    stream = sys.stderr if stream is None else stream
+    is_tty = bool(getattr(stream, "isatty", lambda: False)())
+    if is_tty:
+        return tqdm(total=total, initial=initial, desc=desc, unit=unit, disable=disable, file=stream,
+                    dynamic_ncols=True, **options)
+    return tqdm(total=total, initial=initial, desc=desc, unit=unit, disable=disable, file=_Lines(stream),
+                mininterval=LOG_INTERVAL_S, maxinterval=LOG_INTERVAL_S, ncols=110, ascii=True, **options)
