@@ -15,7 +15,6 @@ import json
 import os
 import resource
 import shutil
-import sys
 import tempfile
 from pathlib import Path
 
@@ -62,4 +61,6 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    from vtg_gym.cli_main import run_main
+
+    run_main(main)

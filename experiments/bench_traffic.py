@@ -117,4 +117,6 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    from vtg_gym.cli_main import run_main
+
+    run_main(main)

@@ -44,4 +44,6 @@ def main(argv: list[str] | None = None) -> None:
 
 
 if __name__ == "__main__":
-    main()
+    from vtg_gym.cli_main import run_main
+
+    run_main(main)

@@ -1,5 +1,4 @@
-import sys
-
 from vtg_gym.collect.cli import main
+from vtg_gym.cli_main import run_main
 
-sys.exit(main())
+run_main(main)
