@@ -101,7 +101,7 @@ def replay(cfg: ReplayConfig, echo=print) -> tuple[dict, list[dict[str, float]]]
     from vtg_gym.agent import make_agent
     from vtg_gym.benchmark.runner import BenchmarkConfig, start_episode
     from vtg_gym.benchmark.tasks import task_episodes
-    from vtg_gym.collect.envs import EnvCache
+    from vtg_gym.jobs.envs import EnvCache
     from vtg_gym.expert import ExpertAgent
     from vtg_gym.strict import json_object
 

@@ -1,4 +1,4 @@
-"""Jobs for tests of ``vtg_gym.collect.pool`` (importable by spawned workers: tests/ is on their path)."""
+"""Jobs for tests of ``vtg_gym.jobs.pool`` (importable by spawned workers: tests/ is on their path)."""
 
 import os
 import signal

@@ -27,7 +27,7 @@ SMALL_ARGS = ["--traffic", "empty", "--weathers", "clear_day,rainy_sunset", "--r
 def small(tmp_path_factory):
     out = tmp_path_factory.mktemp("small")
     result = collect(out, CollectConfig(**SMALL), workers=1, progress=False)
-    assert result.episodes_run == 2 and not result.interrupted
+    assert result.episodes_run == 2
     return out
 
 

@@ -179,3 +179,23 @@ def test_standing_on_the_goal_is_no_success_before_the_route_is_driven():
         assert math.isclose(info["route_completion"], 1.0, abs_tol=0.02)
     finally:
         env.close()
+
+
+def test_config_or_options_not_both_for_the_env_the_expert_and_add_noise():
+    from vtg_gym.envs.config import DriveConfig
+    from vtg_gym.envs.drive_env import DriveEnv
+    from vtg_gym.expert.agent import ExpertAgent
+    from vtg_gym.expert.config import ExpertConfig
+    from vtg_gym.wrappers.add_noise import AddNoise, NoiseConfig
+
+    with pytest.raises(ValueError, match=r"DriveEnv: pass either config= or DriveConfig options, not both \(got \['town'\]\)"):
+        DriveEnv(config=DriveConfig(), town="Town01")
+    with pytest.raises(ValueError, match="ExpertAgent: pass either config= or ExpertConfig options, not both"):
+        ExpertAgent(ExpertConfig(), target_speed_kmh=30.0)
+    with pytest.raises(ValueError, match=r"ExpertAgent options: unknown key\(s\) \['speed'\]"):
+        ExpertAgent(speed=3.0)
+    env = gym.make("vtg_gym/Drive-v0", camera_enabled=False)
+    with pytest.raises(ValueError, match="AddNoise: pass either config= or NoiseConfig options, not both"):
+        AddNoise(env, NoiseConfig(), period_s=5.0)
+    assert AddNoise(env, period_s=4.0).config.period_s == 4.0
+    env.close()

@@ -9,7 +9,7 @@ import vtg_gym  # noqa: F401
 from agents.closed_loop import ExpertPlanAgent
 from agents.data.windows import episode_windows
 from vtg_gym.benchmark.tasks import TASKS, task_episodes
-from vtg_gym.collect.envs import EnvCache
+from vtg_gym.jobs.envs import EnvCache
 from vtg_gym.expert import ExpertAgent
 from vtg_gym.wrappers.add_noise import NoiseConfig
 

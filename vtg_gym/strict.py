@@ -39,6 +39,20 @@ def from_dict(cls: type[T], data: dict[str, Any], where: str | None = None) -> T
     return cls(**kwargs)
 
 
+def config_or_options(cls: type[T], config: T | None, options: dict[str, Any], where: str,
+                      build: typing.Callable[..., T] | None = None) -> T:
+    """``config`` itself, or ``cls`` built from keyword ``options`` (by ``build``, else ``cls(**options)``
+    with unknown keys rejected); ValueError when both are given."""
+    if config is not None and options:
+        raise ValueError(f"{where}: pass either config= or {cls.__name__} options, not both (got {sorted(options)})")
+    if config is not None:
+        return config
+    if build is not None:
+        return build(**options)
+    check_keys(cls, options, f"{where} options")
+    return cls(**options)
+
+
 def choice(value: str, choices: typing.Iterable[str], what: str) -> str:
     """Return ``value`` if it is one of ``choices``; otherwise raise ValueError listing them."""
     choices = list(choices)

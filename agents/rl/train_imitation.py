@@ -230,7 +230,7 @@ def train(cfg: ILConfig) -> Path:
 
 
 def main(argv: list[str] | None = None) -> None:
-    from vtg_gym.collect.pool import interrupt_on_signals
+    from vtg_gym.jobs.pool import interrupt_on_signals
 
     interrupt_on_signals()  # SIGTERM, and SIGINT in the background, stop it the way Ctrl-C does
     train(parse(ILConfig, argv, prog="python -m agents.rl.train_imitation"))

@@ -41,7 +41,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     ns = parser.parse_args(argv)
     cfg = build(TrainConfig, ns, parser)
     model_cfg = build(registry.get(cfg.model).config_cls, ns, parser)
-    from vtg_gym.collect.pool import interrupt_on_signals
+    from vtg_gym.jobs.pool import interrupt_on_signals
 
     interrupt_on_signals()  # SIGTERM, and SIGINT in the background, stop it the way Ctrl-C does (last.pt kept)
     try:

@@ -9,7 +9,7 @@ import sys
 import time
 
 from vtg_gym.benchmark.tasks import TASK_ALIASES, TASKS, parse_tasks
-from vtg_gym.collect.pool import interrupt_on_signals
+from vtg_gym.jobs.pool import interrupt_on_signals
 from vtg_gym.strict import json_object, positive_int
 
 

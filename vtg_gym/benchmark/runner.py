@@ -27,8 +27,8 @@ from typing import Any
 from vtg_gym.agent import Agent, agent_spec, make_agent
 from vtg_gym.benchmark.metrics import aggregate, format_table
 from vtg_gym.benchmark.tasks import TASKS, BenchmarkEpisode, task_episodes
-from vtg_gym.collect.envs import EnvCache, require_traffic
-from vtg_gym.collect.pool import run_jobs
+from vtg_gym.jobs.envs import EnvCache, require_traffic
+from vtg_gym.jobs.pool import run_all
 from vtg_gym.progress import progress_bar
 from vtg_gym.wrappers.add_noise import NoiseConfig
 
@@ -203,18 +203,12 @@ def run_benchmark(out: str | Path, cfg: BenchmarkConfig, workers: int = 1, progr
     if progress:
         bar = progress_bar(len(episodes), initial=len(rows), unit="ep", desc=f"benchmark {cfg.agent}")
     t0 = time.perf_counter()
-    interrupted = False
-    try:
-        for ep, row in run_jobs(JOB, todo, (str(out), cfg, spec_str), workers):
-            rows[ep.key] = row
-            if bar is not None:
-                bar.update(1)
-                bar.set_postfix(task=ep.task, last=row["outcome"])
-    except KeyboardInterrupt:
-        interrupted = True
-    finally:
-        if bar is not None:
-            bar.close()
+
+    def finished(ep, row) -> dict[str, str]:
+        rows[ep.key] = row
+        return {"task": ep.task, "last": row["outcome"]}
+
+    interrupted = run_all(JOB, todo, (str(out), cfg, spec_str), workers, finished, bar)
     wall = time.perf_counter() - t0
     results = {}
     for name in cfg.tasks:

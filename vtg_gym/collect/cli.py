@@ -11,7 +11,7 @@ import time
 from pathlib import Path
 
 from vtg_gym.collect.plan import CollectConfig
-from vtg_gym.collect.pool import interrupt_on_signals
+from vtg_gym.jobs.pool import interrupt_on_signals
 from vtg_gym.strict import positive_int
 
 DEFAULT_OUT = "data/vtg_driving"
@@ -116,7 +116,7 @@ def json_object(text: str) -> dict:
 
 
 def config_from_args(args: argparse.Namespace) -> CollectConfig:
-    from vtg_gym.collect.envs import available_traffic
+    from vtg_gym.jobs.envs import available_traffic
     from vtg_gym.town.spec import available_towns
     from vtg_gym.vehicles.spec import VEHICLES
     from vtg_gym.weather.presets import WEATHERS
@@ -178,10 +178,10 @@ def main(argv: list[str] | None = None) -> int:
     except CollectError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        return 130  # collect() kept the finished episodes and said how to go on
     finally:
         lock.close()
-    if result.interrupted:
-        return 130
     if args.minari_id:
         from vtg_gym.dataset.minari_export import export_to_minari
 

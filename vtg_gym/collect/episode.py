@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 
 from vtg_gym.agent import Agent, make_agent
-from vtg_gym.collect.envs import EnvCache
+from vtg_gym.jobs.envs import EnvCache
 from vtg_gym.collect.plan import CollectConfig, EpisodeSpec
 from vtg_gym.dataset.store import write_episode
 from vtg_gym.world.collision import CollisionClass

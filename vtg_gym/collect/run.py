@@ -8,7 +8,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from vtg_gym.collect.plan import CollectConfig
-from vtg_gym.collect.pool import run_jobs
+from vtg_gym.jobs.pool import run_all
 from vtg_gym.collect.summary import format_summary, summarize
 from vtg_gym.dataset.store import create, episode_ids, read_attrs, read_meta, remove_stale_temporaries
 from vtg_gym.progress import progress_bar
@@ -26,7 +26,6 @@ class CollectResult:
     episodes_run: int
     frames_run: int
     wall_s: float
-    interrupted: bool
     summary: dict
 
     @property
@@ -53,7 +52,8 @@ def _check_resume(out: Path, cfg: CollectConfig, resume: bool) -> None:
 
 def collect(out: str | Path, cfg: CollectConfig, workers: int = 1, resume: bool = False,
             progress: bool = True) -> CollectResult:
-    """Record every episode of ``cfg`` that ``out`` lacks, with ``workers`` processes."""
+    """Record every episode of ``cfg`` that ``out`` lacks, with ``workers`` processes. Ctrl-C (or SIGTERM
+    after ``interrupt_on_signals``) keeps the finished episodes, says how to go on and re-raises."""
     out = Path(out)
     _check_resume(out, cfg, resume)
     create(out, {"collect": cfg.to_json(), "writer": "vtg_gym.collect"})
@@ -67,20 +67,16 @@ def collect(out: str | Path, cfg: CollectConfig, workers: int = 1, resume: bool 
     bar = None
     if progress:
         bar = progress_bar(len(plan), initial=len(done), unit="ep", desc="collect")
-    frames, ran, interrupted = 0, 0, False
     t0 = time.perf_counter()
-    try:
-        for spec, attrs in run_jobs(JOB, todo, (str(out), cfg), workers):
-            ran += 1
-            frames += int(attrs["steps"])
-            if bar is not None:
-                bar.update(1)
-                bar.set_postfix(frames_s=f"{frames / (time.perf_counter() - t0):.0f}", last=attrs["outcome"])
-    except KeyboardInterrupt:
-        interrupted = True
-    finally:
-        if bar is not None:
-            bar.close()
+    count = {"ran": 0, "frames": 0}
+
+    def finished(spec, attrs) -> dict[str, str]:
+        count["ran"] += 1
+        count["frames"] += int(attrs["steps"])
+        return {"frames_s": f"{count['frames'] / (time.perf_counter() - t0):.0f}", "last": attrs["outcome"]}
+
+    interrupted = run_all(JOB, todo, (str(out), cfg), workers, finished, bar)
+    ran, frames = count["ran"], count["frames"]
     wall = time.perf_counter() - t0
     total_ids = episode_ids(out)
     summary = summarize([read_attrs(out, i) for i in total_ids])
@@ -90,4 +86,5 @@ def collect(out: str | Path, cfg: CollectConfig, workers: int = 1, resume: bool 
     if interrupted:
         print(f"interrupted: finished episodes are kept; continue with --resume "
               f"({len(plan) - len(total_ids)} to go)", file=sys.stderr)
-    return CollectResult(len(total_ids), ran, frames, wall, interrupted, summary)
+        raise KeyboardInterrupt
+    return CollectResult(len(total_ids), ran, frames, wall, summary)

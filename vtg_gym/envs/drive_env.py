@@ -80,7 +80,7 @@ from vtg_gym.traffic.base import Obstacle
 from vtg_gym.vehicles.spec import VehicleSpec, get_vehicle_spec
 from vtg_gym.vehicles.vehicle import VehicleState
 from vtg_gym.weather.effects import WeatherRenderer
-from vtg_gym.strict import choice
+from vtg_gym.strict import choice, config_or_options
 from vtg_gym.weather.presets import WEATHERS, get_weather
 from vtg_gym.world.collision import CollisionClass
 from vtg_gym.world.world import World
@@ -119,11 +119,9 @@ class DriveEnv(gym.Env):
     metadata = {"render_modes": ["rgb_array"], "render_fps": 15}
 
     def __init__(self, render_mode: str | None = None, config: DriveConfig | None = None, **kwargs: Any):
-        if config is not None and kwargs:
-            raise ValueError(f"pass either config= or keyword options, not both (got {sorted(kwargs)})")
         if render_mode not in (None, "rgb_array"):
             raise ValueError(f"unknown render_mode {render_mode!r}; valid choices are [None, 'rgb_array']")
-        self.config = config if config is not None else DriveConfig.from_kwargs(**kwargs)
+        self.config = config_or_options(DriveConfig, config, kwargs, "DriveEnv", build=DriveConfig.from_kwargs)
         self.render_mode = render_mode
         cfg = self.config
         self.metadata = dict(self.metadata, render_fps=cfg.control_hz)

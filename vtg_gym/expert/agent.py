@@ -17,7 +17,7 @@ from vtg_gym.expert.junctions import JunctionSpan, junction_gate, route_junction
 from vtg_gym.expert.obstacles import NO_LIMIT, ObstacleLimit, combine, obstacle_limit, sweep_limit
 from vtg_gym.expert.paths import arrival_times, ego_size, rollout, route_poses
 from vtg_gym.expert.plan import PlanConfig, expert_plan
-from vtg_gym.strict import check_keys
+from vtg_gym.strict import config_or_options
 from vtg_gym.town import load_town
 from vtg_gym.traffic.base import Obstacle
 from vtg_gym.world.collision import CollisionClass
@@ -51,12 +51,7 @@ class ExpertAgent:
     needs_camera = False
 
     def __init__(self, config: ExpertConfig | None = None, **options: Any):
-        if config is not None and options:
-            raise ValueError("pass either config= or ExpertConfig options, not both")
-        if config is None:
-            check_keys(ExpertConfig, options, "ExpertAgent options")
-            config = ExpertConfig(**options)
-        self.config = config
+        self.config = config_or_options(ExpertConfig, config, options, "ExpertAgent")
         self._env = None
         self._episode = None
         self._route = None

@@ -30,7 +30,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from vtg_gym.strict import check_keys, choice
+from vtg_gym.strict import choice, config_or_options
 
 NOISE_STREAM = 0x401_5E  # mixes the reset seed into a stream of its own
 SHAPES = ("triangle", "box")
@@ -106,12 +106,7 @@ class AddNoise(gym.Wrapper):
 
     def __init__(self, env: gym.Env, config: NoiseConfig | None = None, *, seed: int | None = None, **options: Any):
         super().__init__(env)
-        if config is not None and options:
-            raise ValueError("pass either config= or NoiseConfig options, not both")
-        if config is None:
-            check_keys(NoiseConfig, options, "AddNoise options")
-            config = NoiseConfig(**options)
-        self.config = config
+        self.config = config_or_options(NoiseConfig, config, options, "AddNoise")
         self._rng = np.random.default_rng(np.random.SeedSequence([NOISE_STREAM] + ([seed] if seed is not None else [])))
         self._dt = float(getattr(env.unwrapped, "config").dt) if hasattr(env.unwrapped, "config") else 1.0 / 15.0
         self._step = 0

@@ -181,3 +181,24 @@ def _run_pool(job_spec: str, tasks: list[Any], setup: Any, workers: int, max_res
             if proc.is_alive():
                 proc.kill()
                 proc.join(timeout=2.0)
+
+
+def run_all(job_spec: str, tasks: list[Any], setup: Any, workers: int,
+            on_result: Callable[[Any, Any], dict[str, Any] | None], bar: Any = None) -> bool:
+    """Run every task; hand each finished ``(task, result)`` to ``on_result`` as it arrives (its return
+    value, if any, becomes the bar's postfix) and advance ``bar``. Returns whether Ctrl-C (or SIGTERM,
+    with ``interrupt_on_signals``) stopped it: the tasks handed over are kept either way. Both callers
+    then write what finished and re-raise ``KeyboardInterrupt``, so a stopped run stops its caller too."""
+    try:
+        for task, result in run_jobs(job_spec, tasks, setup, workers):
+            postfix = on_result(task, result)
+            if bar is not None:
+                bar.update(1)
+                if postfix:
+                    bar.set_postfix(**postfix)
+    except KeyboardInterrupt:
+        return True
+    finally:
+        if bar is not None:
+            bar.close()
+    return False
