@@ -9,6 +9,7 @@ import sys
 import time
 
 from vtg_gym.benchmark.tasks import TASK_ALIASES, TASKS, parse_tasks
+from vtg_gym.jobs.backend import add_backend_arguments, backend_from_args
 from vtg_gym.jobs.pool import interrupt_on_signals
 from vtg_gym.strict import json_object, positive_int
 
@@ -32,6 +33,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="episodes per task, split evenly over the five weathers (paper: 60 = 12 per weather)")
     p.add_argument("--workers", type=positive_int, default=os.cpu_count() or 1, metavar="N",
                    help="worker processes, one env each (1 runs in this process)")
+    add_backend_arguments(p)
     p.add_argument("--seed", type=int, default=0, metavar="S",
                    help="fixes every episode's route, traffic and noise, identically for every agent")
     p.add_argument("--out", default=None, metavar="DIR", help="output directory; None: runs/benchmark/<agent>")
@@ -56,7 +58,8 @@ def main(argv: list[str] | None = None) -> int:
         if args.route_length and not 0 < args.route_length[0] <= args.route_length[1]:
             raise ValueError(f"--route-length: need 0 < MIN <= MAX, got {args.route_length}")
         agent_spec(args.agent)
-    except ValueError as e:
+        backend = backend_from_args(args)
+    except (ValueError, ImportError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
     cfg = BenchmarkConfig(agent=args.agent, agent_kwargs=kwargs, tasks=tuple(tasks),
@@ -67,7 +70,7 @@ def main(argv: list[str] | None = None) -> int:
     interrupt_on_signals()
     t0 = time.perf_counter()
     try:
-        run = run_benchmark(out, cfg, workers=args.workers, progress=not args.quiet)
+        run = run_benchmark(out, cfg, workers=args.workers, progress=not args.quiet, backend=backend)
     except BenchmarkError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2

@@ -28,6 +28,7 @@ from vtg_gym.agent import Agent, agent_spec, make_agent
 from vtg_gym.benchmark.metrics import aggregate, format_table
 from vtg_gym.benchmark.tasks import TASKS, BenchmarkEpisode, task_episodes
 from vtg_gym.jobs.envs import EnvCache, require_traffic
+from vtg_gym.jobs.backend import LOCAL, Backend
 from vtg_gym.jobs.pool import run_all
 from vtg_gym.progress import progress_bar
 from vtg_gym.wrappers.add_noise import NoiseConfig
@@ -168,8 +169,10 @@ def _load_rows(out: Path, episodes: list[BenchmarkEpisode]) -> dict[str, dict]:
     return rows
 
 
-def run_benchmark(out: str | Path, cfg: BenchmarkConfig, workers: int = 1, progress: bool = True) -> dict[str, Any]:
-    """Run every missing episode of ``cfg`` into ``out``; write and return the per-task results."""
+def run_benchmark(out: str | Path, cfg: BenchmarkConfig, workers: int = 1, progress: bool = True,
+                  backend: Backend = LOCAL) -> dict[str, Any]:
+    """Run every missing episode of ``cfg`` into ``out`` (on ``backend``); write and return the per-task
+    results."""
     out = Path(out)
     spec_str = agent_spec(cfg.agent)
     for name in cfg.tasks:
@@ -208,7 +211,7 @@ def run_benchmark(out: str | Path, cfg: BenchmarkConfig, workers: int = 1, progr
         rows[ep.key] = row
         return {"task": ep.task, "last": row["outcome"]}
 
-    interrupted = run_all(JOB, todo, (str(out), cfg, spec_str), workers, finished, bar)
+    interrupted = run_all(JOB, todo, (str(out), cfg, spec_str), workers, finished, bar, backend)
     wall = time.perf_counter() - t0
     results = {}
     for name in cfg.tasks:
@@ -225,7 +228,7 @@ def run_benchmark(out: str | Path, cfg: BenchmarkConfig, workers: int = 1, progr
     os.replace(out / ".episodes.csv.tmp", out / "episodes.csv")
     print(format_table(cfg.agent, results))
     print(f"this run: {len(todo) if not interrupted else '<' + str(len(todo))} episodes in {wall:.1f} s "
-          f"with {workers} worker(s); {len(rows)}/{len(episodes)} episodes done; results in {out / 'results.json'}")
+          f"with {workers} worker(s) ({backend.name}); {len(rows)}/{len(episodes)} episodes done; results in {out / 'results.json'}")
     if interrupted:
         print("interrupted: finished episodes are kept; rerun the same command to finish", file=sys.stderr)
         raise KeyboardInterrupt

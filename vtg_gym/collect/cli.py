@@ -11,6 +11,7 @@ import time
 from pathlib import Path
 
 from vtg_gym.collect.plan import CollectConfig
+from vtg_gym.jobs.backend import add_backend_arguments, backend_from_args
 from vtg_gym.jobs.pool import interrupt_on_signals
 from vtg_gym.strict import positive_int
 
@@ -77,6 +78,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="random route length range in metres")
     p.add_argument("--workers", type=positive_int, default=os.cpu_count() or 1, metavar="N",
                    help="worker processes, one env each (1 runs in this process)")
+    add_backend_arguments(p)
     p.add_argument("--seed", type=int, default=0, metavar="S",
                    help="run seed: the same seed and options give the same dataset")
     p.add_argument("--resume", action="store_true",
@@ -155,6 +157,7 @@ def main(argv: list[str] | None = None) -> int:
             except Exception as e:  # noqa: BLE001 - any failure to build the agent is the user's options
                 raise ValueError(f"cannot make agent {cfg.agent!r} with --agent-kwargs "
                                  f"{json.dumps(cfg.agent_kwargs)}: {type(e).__name__}: {e}") from e
+        backend = backend_from_args(args)
         if args.minari_id:
             from vtg_gym.dataset.minari_export import check_dataset_id
 
@@ -174,7 +177,8 @@ def main(argv: list[str] | None = None) -> int:
         print(f"error: another collector is writing {out}", file=sys.stderr)
         return 2
     try:
-        result = collect(out, cfg, workers=args.workers, resume=args.resume, progress=not args.quiet)
+        result = collect(out, cfg, workers=args.workers, resume=args.resume, progress=not args.quiet,
+                         backend=backend)
     except CollectError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2

@@ -8,6 +8,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from vtg_gym.collect.plan import CollectConfig
+from vtg_gym.jobs.backend import LOCAL, Backend
 from vtg_gym.jobs.pool import run_all
 from vtg_gym.collect.summary import format_summary, summarize
 from vtg_gym.dataset.store import create, episode_ids, read_attrs, read_meta, remove_stale_temporaries
@@ -51,8 +52,8 @@ def _check_resume(out: Path, cfg: CollectConfig, resume: bool) -> None:
 
 
 def collect(out: str | Path, cfg: CollectConfig, workers: int = 1, resume: bool = False,
-            progress: bool = True) -> CollectResult:
-    """Record every episode of ``cfg`` that ``out`` lacks, with ``workers`` processes. Ctrl-C (or SIGTERM
+            progress: bool = True, backend: Backend = LOCAL) -> CollectResult:
+    """Record every episode of ``cfg`` that ``out`` lacks, with ``workers`` processes (on ``backend``). Ctrl-C (or SIGTERM
     after ``interrupt_on_signals``) keeps the finished episodes, says how to go on and re-raises."""
     out = Path(out)
     _check_resume(out, cfg, resume)
@@ -75,14 +76,14 @@ def collect(out: str | Path, cfg: CollectConfig, workers: int = 1, resume: bool 
         count["frames"] += int(attrs["steps"])
         return {"frames_s": f"{count['frames'] / (time.perf_counter() - t0):.0f}", "last": attrs["outcome"]}
 
-    interrupted = run_all(JOB, todo, (str(out), cfg), workers, finished, bar)
+    interrupted = run_all(JOB, todo, (str(out), cfg), workers, finished, bar, backend)
     ran, frames = count["ran"], count["frames"]
     wall = time.perf_counter() - t0
     total_ids = episode_ids(out)
     summary = summarize([read_attrs(out, i) for i in total_ids])
     print(format_summary(summary))
     print(f"this run: {ran} episodes, {frames} frames in {wall:.1f} s = {frames / wall if wall else 0:.1f} frames/s "
-          f"with {workers} worker(s); dataset: {len(total_ids)}/{len(plan)} episodes in {out}")
+          f"with {workers} worker(s) ({backend.name}); dataset: {len(total_ids)}/{len(plan)} episodes in {out}")
     if interrupted:
         print(f"interrupted: finished episodes are kept; continue with --resume "
               f"({len(plan) - len(total_ids)} to go)", file=sys.stderr)

@@ -184,13 +184,15 @@ def _run_pool(job_spec: str, tasks: list[Any], setup: Any, workers: int, max_res
 
 
 def run_all(job_spec: str, tasks: list[Any], setup: Any, workers: int,
-            on_result: Callable[[Any, Any], dict[str, Any] | None], bar: Any = None) -> bool:
-    """Run every task; hand each finished ``(task, result)`` to ``on_result`` as it arrives (its return
+            on_result: Callable[[Any, Any], dict[str, Any] | None], bar: Any = None, backend: Any = None) -> bool:
+    """Run every task (on ``backend``, a ``vtg_gym.jobs.backend.Backend``; None: this machine); hand each finished ``(task, result)`` to ``on_result`` as it arrives (its return
     value, if any, becomes the bar's postfix) and advance ``bar``. Returns whether Ctrl-C (or SIGTERM,
     with ``interrupt_on_signals``) stopped it: the tasks handed over are kept either way. Both callers
     then write what finished and re-raise ``KeyboardInterrupt``, so a stopped run stops its caller too."""
     try:
-        for task, result in run_jobs(job_spec, tasks, setup, workers):
+        results = (run_jobs(job_spec, tasks, setup, workers) if backend is None
+                   else backend.run(job_spec, tasks, setup, workers))
+        for task, result in results:
             postfix = on_result(task, result)
             if bar is not None:
                 bar.update(1)
