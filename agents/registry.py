@@ -25,7 +25,7 @@ class UnknownModelError(KeyError):
 class ModelSpec:
     """One registered model.
 
-    ``task`` names how samples are built and scored (``agents.train.tasks.TASKS``): "trajectory" for
+    ``task`` names how samples are built and scored (``agents.train.tasks.TRAINING_TASKS``; not the benchmark's ``vtg_gym.benchmark.tasks.TASKS``): "trajectory" for
     windowed trajectory models, "control" for single-frame control models. ``samples`` names which
     steps are training samples (``agents.train.tasks.SAMPLE_SELECTIONS``).
     """

@@ -13,7 +13,8 @@ class _Tty(io.StringIO):
 def test_a_log_gets_one_line_per_update_and_no_flood():
     log = io.StringIO()
     bar = progress_bar(1000, desc="train", unit="batch", stream=log)
-    for _ in range(1000):
+    for i in range(1000):
+        bar.set_postfix(loss=f"{i:.4f}")  # what the trainer and the episode loop do after every step
         bar.update(1)
     bar.close()
     text = log.getvalue()

@@ -29,6 +29,18 @@ class _Lines:
         self._stream.flush()
 
 
+def _log_bar_class():
+    from tqdm import tqdm
+
+    class LogBar(tqdm):
+        """A bar for logs: a new postfix waits for the next line instead of forcing one."""
+
+        def set_postfix(self, ordered_dict=None, refresh=False, **kwargs):  # noqa: D102
+            super().set_postfix(ordered_dict, refresh=False, **kwargs)
+
+    return LogBar
+
+
 def progress_bar(total: int, *, initial: int = 0, desc: str = "", unit: str = "it", disable: bool = False,
                  stream: IO[str] | None = None, **options: Any):
     """A ``tqdm`` bar on ``stream`` (stderr by default) that does not flood a log (module docstring)."""
@@ -39,5 +51,5 @@ def progress_bar(total: int, *, initial: int = 0, desc: str = "", unit: str = "i
     if is_tty:
         return tqdm(total=total, initial=initial, desc=desc, unit=unit, disable=disable, file=stream,
                     dynamic_ncols=True, **options)
-    return tqdm(total=total, initial=initial, desc=desc, unit=unit, disable=disable, file=_Lines(stream),
-                mininterval=LOG_INTERVAL_S, maxinterval=LOG_INTERVAL_S, ncols=110, ascii=True, **options)
+    return _log_bar_class()(total=total, initial=initial, desc=desc, unit=unit, disable=disable, file=_Lines(stream),
+                            mininterval=LOG_INTERVAL_S, maxinterval=LOG_INTERVAL_S, ncols=110, ascii=True, **options)

@@ -26,7 +26,7 @@ from agents.nn.frame_encoder import FrameEncoder
 from agents.train.checkpoint import CheckpointError, model_from_checkpoint, read_checkpoint, save_checkpoint
 from agents.train.config import TrainConfig
 from agents.train.csv_log import CsvLog
-from agents.train.tasks import TASKS
+from agents.train.tasks import TRAINING_TASKS
 from vtg_gym.progress import progress_bar
 
 BEST, LAST = "best.pt", "last.pt"
@@ -126,7 +126,7 @@ def run_training(cfg: TrainConfig, model_cfg: Any | None = None, log: Callable[[
 
     data = OfflineData(cfg.data, (model_cfg.input_height, model_cfg.input_width), cfg.split, cfg.seed,
                        frame_splits=("train", "val"))
-    task = TASKS[spec.task](cfg, spec.samples)
+    task = TRAINING_TASKS[spec.task](cfg, spec.samples)
     out.mkdir(parents=True, exist_ok=True)
     log(f"{spec.name}: {spec.summary}")
     log(task.describe(data))

@@ -1,5 +1,5 @@
 """How a kind of model is trained: which steps are samples, how batches are planned and built, the
-normalisation statistics, the loss. ``TASKS`` maps a ``ModelSpec.task`` to its class and
+normalisation statistics, the loss. ``TRAINING_TASKS`` maps a ``ModelSpec.task`` to its class and
 ``SAMPLE_SELECTIONS`` a ``ModelSpec.samples`` to its mask, so the trainer has no per-model branches.
 
 A *plan* is the list of batches of an epoch (clips or sample pairs, not tensors), a pure function of
@@ -277,4 +277,4 @@ class ControlTask:
         return cilrs_loss(out, batch.action, target_speed, model.config)
 
 
-TASKS: dict[str, type] = {"trajectory": TrajectoryTask, "control": ControlTask, "frame": FrameTask}
+TRAINING_TASKS: dict[str, type] = {"trajectory": TrajectoryTask, "control": ControlTask, "frame": FrameTask}
