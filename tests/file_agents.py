@@ -23,3 +23,18 @@ def from_file(checkpoint: str):
     """``checkpoint`` is a text file holding ``expert`` or ``steer_left``."""
     kind = Path(checkpoint).read_text().strip()
     return {"expert": ExpertAgent, "steer_left": SteerLeft}[kind]()
+
+
+class LookAndSteerLeft(SteerLeft):
+    """SteerLeft that asks for the camera (so a recorded video shows it beside the chase view) and
+    checks it gets one."""
+
+    needs_camera = True
+
+    def act(self, obs, info):
+        assert obs["image"].ndim == 3
+        return super().act(obs, info)
+
+
+def look_and_steer_left():
+    return LookAndSteerLeft()

@@ -8,6 +8,7 @@ import os
 import sys
 import time
 
+from vtg_gym.benchmark.recording import RECORD_CHOICES, RecordConfig
 from vtg_gym.benchmark.tasks import TASK_ALIASES, TASKS, parse_tasks
 from vtg_gym.jobs.backend import add_backend_arguments, backend_from_args
 from vtg_gym.jobs.pool import interrupt_on_signals
@@ -41,6 +42,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-noise", action="store_true", help="disable AddNoise (a noise-free sanity run)")
     p.add_argument("--route-length", type=float, nargs=2, default=None, metavar=("MIN", "MAX"),
                    help="route length range in metres; None: the env's 200 500")
+    p.add_argument("--record", choices=RECORD_CHOICES, default="none",
+                   help="keep an MP4 of these episodes next to their JSON: front camera and chase view with "
+                        "the route, command, speed and perturbation drawn on (extra `video`; results unchanged)")
+    p.add_argument("--record-max", type=int, default=0, metavar="N",
+                   help="with --record: keep at most N videos, the first in episode order (0: no limit)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     return p
 
@@ -59,7 +65,12 @@ def main(argv: list[str] | None = None) -> int:
             raise ValueError(f"--route-length: need 0 < MIN <= MAX, got {args.route_length}")
         agent_spec(args.agent)
         backend = backend_from_args(args)
-    except (ValueError, ImportError) as e:
+        record = RecordConfig(args.record, args.record_max)
+        if record.enabled:
+            from vtg_gym.render.video import mp4_codec
+
+            mp4_codec()
+    except (ValueError, ImportError, RuntimeError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
     cfg = BenchmarkConfig(agent=args.agent, agent_kwargs=kwargs, tasks=tuple(tasks),
@@ -70,7 +81,7 @@ def main(argv: list[str] | None = None) -> int:
     interrupt_on_signals()
     t0 = time.perf_counter()
     try:
-        run = run_benchmark(out, cfg, workers=args.workers, progress=not args.quiet, backend=backend)
+        run = run_benchmark(out, cfg, workers=args.workers, progress=not args.quiet, backend=backend, record=record)
     except BenchmarkError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2

@@ -26,6 +26,7 @@ from typing import Any
 
 from vtg_gym.agent import Agent, agent_spec, make_agent
 from vtg_gym.benchmark.metrics import aggregate, format_table
+from vtg_gym.benchmark.recording import EpisodeRecorder, RecordConfig
 from vtg_gym.benchmark.tasks import TASKS, BenchmarkEpisode, task_episodes
 from vtg_gym.jobs.envs import EnvCache, require_traffic
 from vtg_gym.jobs.backend import LOCAL, Backend
@@ -38,7 +39,7 @@ JOB = "vtg_gym.benchmark.runner:run_episode"
 TASK_KEYS = ("town", "vehicle", "traffic", "weather", "route_length_m")
 CSV_FIELDS = ("task", "index", "seed", "town", "vehicle", "traffic", "weather", "outcome", "success", "collision",
               "route_completion", "route_length_m", "distance_to_goal_m", "time_s", "time_limit_s", "steps",
-              "noise_events", "wall_s")
+              "noise_events", "wall_s", "video")
 
 
 class BenchmarkError(RuntimeError):
@@ -95,6 +96,10 @@ def episode_file(out: Path, ep: BenchmarkEpisode) -> Path:
     return out / "episodes" / ep.task / f"ep_{ep.spec.index:04d}.json"
 
 
+def video_file(out: Path, ep: BenchmarkEpisode) -> Path:
+    return episode_file(out, ep).with_suffix(".mp4")
+
+
 def _atomic_json(path: Path, doc: Any) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
@@ -105,12 +110,15 @@ def _atomic_json(path: Path, doc: Any) -> None:
     os.replace(tmp, path)
 
 
-def start_episode(envs: EnvCache, agent: Agent, cfg: BenchmarkConfig, ep: BenchmarkEpisode):
-    """The env of ``ep`` (from ``envs``, built with the task's and the agent's options), reset to the
-    episode's seed and weather, and the agent reset on it: ``(env, obs, info)``."""
+def start_episode(envs: EnvCache, agent: Agent, cfg: BenchmarkConfig, ep: BenchmarkEpisode, render: bool = False):
+    """The env of ``ep`` (from ``envs``, built with the task's and the agent's options; ``render``: with
+    ``render_mode="rgb_array"``, for videos), reset to the episode's seed and weather, and the agent
+    reset on it: ``(env, obs, info)``."""
     s = ep.spec
     options = {k: v for k, v in dict(getattr(agent, "env_options", None) or {}).items() if k not in TASK_KEYS}
     options.setdefault("camera_enabled", bool(agent.needs_camera))
+    if render:
+        options["render_mode"] = "rgb_array"
     if cfg.route_length_m:
         options["route_length_m"] = tuple(cfg.route_length_m)
     # The weather is chosen per reset, so one env serves every weather of a task.
@@ -120,14 +128,17 @@ def start_episode(envs: EnvCache, agent: Agent, cfg: BenchmarkConfig, ep: Benchm
     return env, obs, info
 
 
-def run_episode(ep: BenchmarkEpisode, setup: tuple[str, BenchmarkConfig, str], state: _State | None):
-    """Pool job: drive one benchmark episode and write its result file."""
-    out, cfg, spec_str = setup
+def run_episode(ep: BenchmarkEpisode, setup: tuple[str, BenchmarkConfig, str, RecordConfig], state: _State | None):
+    """Pool job: drive one benchmark episode and write its result file (and its video, if kept)."""
+    out, cfg, spec_str, record = setup
     if state is None:
         state = _State(EnvCache(), make_agent(spec_str, **cfg.agent_kwargs))
     agent, s = state.agent, ep.spec
     t0 = time.perf_counter()
-    env, obs, info = start_episode(state.envs, agent, cfg, ep)
+    env, obs, info = start_episode(state.envs, agent, cfg, ep, render=record.enabled)
+    recorder = EpisodeRecorder(video_file(Path(out), ep), env.metadata["render_fps"]) if record.enabled else None
+    if recorder is not None:
+        recorder.frame(env, obs, info)
     steps = 0
     signals = getattr(agent, "signals", None)  # per-step numbers an agent reports (e.g. its uncertainty)
     trace: dict[str, list] = {"time_s": [], "route_progress_m": [], "speed": [], "noise": []}
@@ -141,6 +152,8 @@ def run_episode(ep: BenchmarkEpisode, setup: tuple[str, BenchmarkConfig, str], s
         trace["noise"].append(bool(info.get("noise_active", False)))
         obs, _, terminated, truncated, info = env.step(action)
         steps += 1
+        if recorder is not None:
+            recorder.frame(env, obs, info)
         if terminated or truncated:
             break
     row = {"task": ep.task, "index": s.index, "seed": s.seed, "town": s.town, "vehicle": s.vehicle,
@@ -151,6 +164,8 @@ def run_episode(ep: BenchmarkEpisode, setup: tuple[str, BenchmarkConfig, str], s
            "time_limit_s": float(info["time_limit_s"]), "steps": steps, "noise_events": int(info["noise_events"]),
            "wall_s": time.perf_counter() - t0, "agent": cfg.agent,
            "final_position": [round(float(v), 2) for v in info["position"][:2]]}
+    if recorder is not None and recorder.close(keep=record.keeps(row["outcome"])) is not None:
+        row["video"] = str(video_file(Path(out), ep).relative_to(out))
     _atomic_json(episode_file(Path(out), ep), {**row, "trace": trace})
     return row, state
 
@@ -169,11 +184,27 @@ def _load_rows(out: Path, episodes: list[BenchmarkEpisode]) -> dict[str, dict]:
     return rows
 
 
+def _keep_first_videos(out: Path, episodes: list[BenchmarkEpisode], rows: dict[str, dict], limit: int) -> None:
+    """``--record-max``: keep the videos of the first ``limit`` recorded episodes in the run's order; the
+    others' files go, and their rows and episode files lose the ``video`` entry."""
+    recorded = [ep for ep in episodes if rows[ep.key].get("video")]
+    for ep in recorded[limit:]:
+        video_file(out, ep).unlink(missing_ok=True)
+        rows[ep.key].pop("video")
+        doc = json.loads(episode_file(out, ep).read_text())
+        doc.pop("video", None)
+        _atomic_json(episode_file(out, ep), doc)
+
+
 def run_benchmark(out: str | Path, cfg: BenchmarkConfig, workers: int = 1, progress: bool = True,
-                  backend: Backend = LOCAL) -> dict[str, Any]:
-    """Run every missing episode of ``cfg`` into ``out`` (on ``backend``); write and return the per-task
-    results."""
+                  backend: Backend = LOCAL, record: RecordConfig = RecordConfig()) -> dict[str, Any]:
+    """Run every missing episode of ``cfg`` into ``out`` (on ``backend``; ``record``: which episodes keep
+    a video); write and return the per-task results. Recording never changes a result."""
     out = Path(out)
+    if record.enabled:
+        from vtg_gym.render.video import mp4_codec
+
+        mp4_codec()  # OpenCV missing, or no codec: fail before anything runs
     spec_str = agent_spec(cfg.agent)
     for name in cfg.tasks:
         require_traffic(TASKS[name].traffic)
@@ -197,7 +228,7 @@ def run_benchmark(out: str | Path, cfg: BenchmarkConfig, workers: int = 1, progr
             raise BenchmarkError(f"{out} holds a benchmark run with other options; differences (old, new): {diff}. "
                                  "Choose another --out")
     _atomic_json(meta_path, cfg.to_json())
-    for tmp in out.glob("episodes/*/.ep_*.tmp"):
+    for tmp in [*out.glob("episodes/*/.ep_*.tmp"), *out.glob("episodes/*/.ep_*.tmp.mp4")]:
         tmp.unlink(missing_ok=True)
     episodes = [ep for name in cfg.tasks for ep in task_episodes(name, cfg.episodes_per_task, cfg.seed)]
     rows = _load_rows(out, episodes)
@@ -211,8 +242,10 @@ def run_benchmark(out: str | Path, cfg: BenchmarkConfig, workers: int = 1, progr
         rows[ep.key] = row
         return {"task": ep.task, "last": row["outcome"]}
 
-    interrupted = run_all(JOB, todo, (str(out), cfg, spec_str), workers, finished, bar, backend)
+    interrupted = run_all(JOB, todo, (str(out), cfg, spec_str, record), workers, finished, bar, backend)
     wall = time.perf_counter() - t0
+    if record.max_videos:
+        _keep_first_videos(out, [ep for ep in episodes if ep.key in rows], rows, record.max_videos)
     results = {}
     for name in cfg.tasks:
         task_rows = [rows[ep.key] for ep in episodes if ep.task == name and ep.key in rows]

@@ -303,18 +303,23 @@ class DriveEnv(gym.Env):
             self._chase_ground = GroundCaster(ground_map(self.town), CHASE_CAMERA.height, CHASE_CAMERA.width,
                                               CHASE_CAMERA.fov_deg, CHASE_CAMERA.far_m)
             self._chase_weather = None
+        pose = self.chase_pose()
+        frame = self.world.render_frame(self._chase, self._chase_ground, pose, self.weather.preset.lighting)
+        if self._chase_weather is None or self._chase_weather.preset is not self.weather.preset:
+            self._chase_weather = WeatherRenderer(self.weather.preset, CHASE_CAMERA.height, CHASE_CAMERA.width,
+                                                  CHASE_CAMERA.far_m, seed=0, fov_deg=CHASE_CAMERA.fov_deg)
+        return self._chase_weather.apply(frame, pose)
+
+    def chase_pose(self) -> CameraPose:
+        """The pose of the ``render()`` camera (``CHASE_CAMERA``): 9 m behind and 4.5 m above the ego,
+        looking at a point 6 m ahead of it."""
         state = self.world.ego_state()
         fwd = np.array([np.cos(state.yaw), np.sin(state.yaw), 0.0])
         eye = state.position + np.array([0, 0, 4.5]) - fwd * 9.0
         look = state.position + fwd * 6.0 - eye
         look /= np.linalg.norm(look)
         up = np.cross(np.cross(look, [0, 0, 1.0]), look)
-        pose = CameraPose(eye, look, up / np.linalg.norm(up))
-        frame = self.world.render_frame(self._chase, self._chase_ground, pose, self.weather.preset.lighting)
-        if self._chase_weather is None or self._chase_weather.preset is not self.weather.preset:
-            self._chase_weather = WeatherRenderer(self.weather.preset, CHASE_CAMERA.height, CHASE_CAMERA.width,
-                                                  CHASE_CAMERA.far_m, seed=0, fov_deg=CHASE_CAMERA.fov_deg)
-        return self._chase_weather.apply(frame, pose)
+        return CameraPose(eye, look, up / np.linalg.norm(up))
 
     def close(self):
         if getattr(self, "world", None) is not None:

@@ -1,0 +1,67 @@
+"""Videos of benchmark episodes (``--record failures|all``): the front camera (when the agent uses
+it) beside the chase view, with the overlays of ``vtg_gym.render.overlay``, one MP4 per episode next
+to its JSON (``episodes/<task>/ep_NNNN.mp4``). Recording reads the env and never acts on it: the same
+seeds give the same outcomes with and without it (tested)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+RECORD_CHOICES = ("none", "failures", "all")
+ROUTE_AHEAD_M = 40.0  #: how much of the route ahead is drawn [m]
+
+
+@dataclass(frozen=True)
+class RecordConfig:
+    """``mode``: which episodes keep their video (none, failures, all); ``max_videos``: at most this many
+    per run, the first in the run's episode order (0: no limit)."""
+
+    mode: str = "none"
+    max_videos: int = 0
+
+    def __post_init__(self) -> None:
+        if self.mode not in RECORD_CHOICES:
+            raise ValueError(f"unknown --record {self.mode!r}; valid choices are {list(RECORD_CHOICES)}")
+        if self.max_videos < 0:
+            raise ValueError(f"--record-max must be >= 0, got {self.max_videos}")
+
+    @property
+    def enabled(self) -> bool:
+        return self.mode != "none"
+
+    def keeps(self, outcome: str) -> bool:
+        return self.mode == "all" or (self.mode == "failures" and outcome != "success")
+
+
+class EpisodeRecorder:
+    """Frames of one episode into ``path``: ``frame(env, obs, info)`` after the reset and every step."""
+
+    def __init__(self, path: Path, fps: float):
+        from vtg_gym.render.video import Mp4Writer
+
+        self._writer = Mp4Writer(path, fps)
+
+    def frame(self, env: Any, obs: Any, info: dict[str, Any]) -> None:
+        from vtg_gym.envs.drive_env import CHASE_CAMERA
+        from vtg_gym.render import overlay
+
+        base = env.unwrapped
+        chase = np.array(env.render(), copy=True)
+        route = base.route
+        s = float(info.get("route_progress_m", 0.0))
+        ahead = (route.s >= s) & (route.s <= s + ROUTE_AHEAD_M)
+        if ahead.sum() >= 2:
+            pts = np.column_stack([route.xy[ahead], np.full(int(ahead.sum()), 0.05)])
+            uv, front = overlay.project_world(CHASE_CAMERA, base.chase_pose(), pts)
+            overlay.draw_path(chase, uv, front, overlay.ROUTE_RGB)
+        camera = obs.get("image") if isinstance(obs, dict) and base.config.camera_enabled else None
+        image = overlay.compose(None if camera is None else np.asarray(camera), chase)
+        overlay.draw_panel(image, overlay.panel_lines(info, base.config.target_speed_kmh))
+        self._writer.write(image)
+
+    def close(self, keep: bool) -> Path | None:
+        return self._writer.close(keep)
