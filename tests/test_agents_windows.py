@@ -4,7 +4,7 @@ import numpy as np
 import torch
 import pytest
 
-from agents.data.geometry import from_body_frame, to_body_frame
+from vtg_gym.geometry import from_body_frame, to_body_frame
 from agents.data.offline import OfflineData
 from agents.data.splits import split_episodes, split_sizes
 from agents.data.windows import episode_windows, noise_overlap, recent_noise

@@ -1,4 +1,13 @@
-"""Small planar geometry helpers shared by the town, the router and the env (SI units, radians)."""
+"""Small planar geometry helpers shared by the town, the router, the env and the agents (SI units,
+radians), and the suite's frames, in one place:
+
+- **world**: x east, y north, yaw counter-clockwise from +x;
+- **odometry** (the env's ``odometry`` observation, the ``state`` vector's "ahead" points): x
+  *forward*, y *left* of a pose;
+- **trajectory** (the expert's ``expert_plan``, VTGNet's inputs and outputs, the tracker: the
+  paper's convention): x *right*, y *forward* of a pose. ``(x_right, y_forward) = (-y_left,
+  x_forward)``: ``odometry_to_trajectory``.
+"""
 
 from __future__ import annotations
 
@@ -52,3 +61,30 @@ def headings(points: np.ndarray) -> np.ndarray:
 def yaw_to_quaternion(yaw: float) -> tuple[float, float, float, float]:
     """PyBullet quaternion (x, y, z, w) of a rotation by ``yaw`` about +z."""
     return (0.0, 0.0, float(np.sin(yaw / 2.0)), float(np.cos(yaw / 2.0)))
+
+
+def to_body_frame(points_xy: np.ndarray, origin_xy: np.ndarray, yaw: np.ndarray | float) -> np.ndarray:
+    """World points [..., 2] -> trajectory-frame (x right, y forward) [..., 2] of the pose (origin_xy, yaw).
+
+    ``origin_xy`` [..., 2] and ``yaw`` [...] broadcast against ``points_xy``'s leading axes.
+    """
+    d = np.asarray(points_xy, dtype=np.float64) - np.asarray(origin_xy, dtype=np.float64)
+    c, s = np.cos(yaw), np.sin(yaw)
+    forward = d[..., 0] * c + d[..., 1] * s
+    right = d[..., 0] * s - d[..., 1] * c
+    return np.stack([right, forward], axis=-1)
+
+
+def from_body_frame(points_body: np.ndarray, origin_xy: np.ndarray, yaw: np.ndarray | float) -> np.ndarray:
+    """Inverse of ``to_body_frame``: trajectory-frame (x right, y forward) [..., 2] -> world [..., 2]."""
+    p = np.asarray(points_body, dtype=np.float64)
+    c, s = np.cos(yaw), np.sin(yaw)
+    wx = p[..., 1] * c + p[..., 0] * s
+    wy = p[..., 1] * s - p[..., 0] * c
+    return np.stack([wx, wy], axis=-1) + np.asarray(origin_xy, dtype=np.float64)
+
+
+def odometry_to_trajectory(points: np.ndarray) -> np.ndarray:
+    """Odometry-frame (x forward, y left) [..., 2] -> trajectory-frame (x right, y forward) [..., 2]."""
+    p = np.asarray(points)
+    return np.stack([-p[..., 1], p[..., 0]], axis=-1)

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from agents.data.geometry import from_body_frame, to_body_frame
+from vtg_gym.geometry import from_body_frame, to_body_frame
 
 WEATHERS = ("clear_day", "clear_sunset", "foggy_day", "rainy_day", "rainy_sunset")
 LANE_WIDTH = 3.5

@@ -15,8 +15,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from agents.data.geometry import to_body_frame
 from agents.trajectory.spec import FUTURE_OFFSETS, PAST_OFFSETS
+from vtg_gym.geometry import to_body_frame
 
 
 @dataclass(frozen=True)

@@ -6,8 +6,8 @@ from collections import deque
 
 import numpy as np
 
-from agents.data.geometry import to_body_frame
 from agents.trajectory.spec import PAST_OFFSETS, SPAN_FRAMES
+from vtg_gym.geometry import to_body_frame
 
 
 class MotionHistory:

@@ -27,6 +27,7 @@ import numpy as np
 from vtg_gym.expert.lateral import lookahead_distance
 from vtg_gym.expert.longitudinal import curve_speed_limit
 from vtg_gym.expert.paths import pursue
+from vtg_gym.geometry import to_body_frame
 from vtg_gym.world.collision import CollisionClass
 
 
@@ -96,10 +97,7 @@ def expert_plan(expert, state, plan: PlanConfig = PlanConfig()) -> np.ndarray:
     rear = ego.position[:2] - fwd * (spec.wheelbase_m / 2.0)
     centres, _ = pursue(route, rear, ego.yaw, expert._s_rear, travel, look, spec.wheelbase_m, spec.max_steer_rad)
     idx = np.arange(plan.stride_steps, steps + 1, plan.stride_steps)
-    d = centres[idx] - ego.position[None, :2]
-    c, s = math.cos(ego.yaw), math.sin(ego.yaw)
     out = np.empty((plan.points, 3), np.float32)
-    out[:, 0] = d[:, 0] * s - d[:, 1] * c  # right
-    out[:, 1] = d[:, 0] * c + d[:, 1] * s  # forward
+    out[:, :2] = to_body_frame(centres[idx], ego.position[:2], ego.yaw)  # x right, y forward
     out[:, 2] = speeds[idx - 1]
     return out
