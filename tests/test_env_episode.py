@@ -11,7 +11,7 @@ import pytest
 import vtg_gym  # noqa: F401
 from test_expert import ScriptedTraffic, straight_start  # noqa: F401  (registers scripted_test traffic)
 from vtg_gym.weather.presets import WEATHERS
-from vtg_gym.world.collision import CollisionClass
+from vtg_gym.collision import CollisionClass
 
 WEIGHTS = dict(progress_per_m=2.0, lane_offset_per_m=0.3, heading_per_rad=0.7, overspeed_per_m_s=0.5,
                collision=11.0, off_route=13.0, goal=17.0)

@@ -10,7 +10,7 @@ from vtg_gym.agent import check_agent, make_agent
 from vtg_gym.expert import ExpertAgent, ExpertConfig
 from vtg_gym.expert.obstacles import obstacle_limit
 from vtg_gym.traffic.base import Obstacle, register_traffic
-from vtg_gym.world.collision import CollisionClass
+from vtg_gym.collision import CollisionClass
 from vtg_gym.wrappers import AddNoise
 
 SHORT = (120.0, 200.0)

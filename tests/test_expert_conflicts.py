@@ -19,7 +19,7 @@ from vtg_gym.expert.paths import arrival_times, rollout, route_poses
 from vtg_gym.traffic import obb
 from vtg_gym.traffic.base import Obstacle, register_traffic
 from vtg_gym.vehicles.spec import MOTORCYCLE
-from vtg_gym.world.collision import CollisionClass
+from vtg_gym.collision import CollisionClass
 
 CFG = ExpertConfig()
 VEHICLE, PEDESTRIAN = CollisionClass.VEHICLE, CollisionClass.PEDESTRIAN

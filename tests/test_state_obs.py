@@ -7,7 +7,7 @@ import pytest
 import vtg_gym  # noqa: F401
 from test_expert import ScriptedTraffic, straight_start  # noqa: F401  (registers scripted_test traffic)
 from vtg_gym.envs.state_obs import CORRIDOR_RANGE_M, CROSSING_HORIZON_S, STATE_FEATURES, STATE_SIZE
-from vtg_gym.world.collision import CollisionClass
+from vtg_gym.collision import CollisionClass
 
 F = {f.name: i for i, f in enumerate(STATE_FEATURES)}
 

@@ -23,7 +23,7 @@ from vtg_gym.agent import Agent, make_agent
 from vtg_gym.jobs.envs import EnvCache
 from vtg_gym.collect.plan import CollectConfig, EpisodeSpec
 from vtg_gym.dataset.store import write_episode
-from vtg_gym.world.collision import CollisionClass
+from vtg_gym.collision import CollisionClass
 
 _COLLISION_CODE = {c.label: int(c) for c in CollisionClass}
 

@@ -82,7 +82,7 @@ from vtg_gym.vehicles.vehicle import VehicleState
 from vtg_gym.weather.effects import WeatherRenderer
 from vtg_gym.strict import choice, config_or_options
 from vtg_gym.weather.presets import WEATHERS, get_weather
-from vtg_gym.world.collision import CollisionClass
+from vtg_gym.collision import CollisionClass
 from vtg_gym.world.world import World
 
 @dataclass(frozen=True)

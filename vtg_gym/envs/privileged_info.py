@@ -41,7 +41,7 @@ from vtg_gym.envs.config import DriveConfig
 from vtg_gym.traffic.base import Obstacle
 from vtg_gym.vehicles.spec import get_vehicle_spec
 from vtg_gym.vehicles.vehicle import VehicleState
-from vtg_gym.world.collision import CollisionClass
+from vtg_gym.collision import CollisionClass
 
 #: The ``info`` key of the privileged data.
 PRIVILEGED_KEY = "privileged"

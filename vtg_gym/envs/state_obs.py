@@ -10,7 +10,7 @@ gap along the route, per kind (vehicle, pedestrian). With none, the gap reads 1 
 and the closing speed 0.
 
 A road user *crossing into* the corridor is one outside it now whose predicted footprint (along its
-``Obstacle.path`` when the traffic tells it, else at constant velocity: ``vtg_gym.expert.paths.predict``)
+``Obstacle.path`` when the traffic tells it, else at constant velocity: ``vtg_gym.traffic.prediction.predict``)
 enters the corridor within ``CROSSING_HORIZON_S``: per kind, the one that enters first gives the gap
 along the route to where it enters and the time until it does. With none, both read 1. These are the
 features that let a policy see a pedestrian stepping out, or a car about to cross a junction, before it
@@ -24,13 +24,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from vtg_gym.expert.paths import predict
 from vtg_gym.geometry import wrap_angle
 from vtg_gym.routing.route import Route
 from vtg_gym.traffic.base import Obstacle
+from vtg_gym.traffic.prediction import predict
 from vtg_gym.vehicles.spec import VehicleSpec
 from vtg_gym.vehicles.vehicle import VehicleState
-from vtg_gym.world.collision import CollisionClass
+from vtg_gym.collision import CollisionClass
 
 AHEAD_M = (5.0, 10.0, 20.0, 30.0)  #: route look-ahead distances [m]
 CORRIDOR_RANGE_M = 50.0  #: how far ahead road users count [m]

@@ -20,7 +20,7 @@ from vtg_gym.expert.plan import PlanConfig, expert_plan
 from vtg_gym.strict import config_or_options
 from vtg_gym.town import load_town
 from vtg_gym.traffic.base import Obstacle
-from vtg_gym.world.collision import CollisionClass
+from vtg_gym.collision import CollisionClass
 
 
 @dataclass(frozen=True)

@@ -30,7 +30,7 @@ from vtg_gym.expert.obstacles import NO_LIMIT, ObstacleLimit
 from vtg_gym.expert.paths import arrival_times
 from vtg_gym.traffic import obb
 from vtg_gym.traffic.base import Obstacle
-from vtg_gym.world.collision import CollisionClass
+from vtg_gym.collision import CollisionClass
 
 #: The traffic's speed cap for the timing of others [m/s] (the fastest desired speed of the traffic).
 OTHER_MAX_SPEED_M_S = 11.5

@@ -18,7 +18,7 @@ import numpy as np
 
 from vtg_gym.routing.route import Route
 from vtg_gym.traffic.base import Obstacle
-from vtg_gym.world.collision import CollisionClass
+from vtg_gym.collision import CollisionClass
 
 
 @dataclass(frozen=True)

@@ -26,7 +26,7 @@ from vtg_gym.expert.paths import arrival_times, first_hit, predict, route_poses,
 from vtg_gym.routing.route import Route
 from vtg_gym.traffic import obb
 from vtg_gym.traffic.base import Obstacle
-from vtg_gym.world.collision import CollisionClass
+from vtg_gym.collision import CollisionClass
 
 
 @dataclass(frozen=True)

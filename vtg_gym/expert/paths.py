@@ -4,8 +4,8 @@
 * ``rollout``: the ego's *intended* path from where it actually is, a kinematic bicycle driven by the
   expert's own pure-pursuit law back onto the route: after a perturbation, or half-way round a turn,
   this is where the body goes, not the straight line along its heading.
-* ``predict``: another road user's footprint centres and headings at given times: along its
-  ``Obstacle.path`` at its speed when the traffic tells its way, else at constant velocity.
+* ``predict`` (from ``vtg_gym.traffic.prediction``): another road user's footprint centres and headings
+  at given times.
 * ``first_hit``: the first of a sequence of ego poses whose footprint (grown by a margin) overlaps a
   road user's footprint at the time the ego gets there.
 """
@@ -20,6 +20,7 @@ from vtg_gym.expert.lateral import lookahead_distance, point_at
 from vtg_gym.routing.route import Route
 from vtg_gym.traffic import obb
 from vtg_gym.traffic.base import Obstacle
+from vtg_gym.traffic.prediction import predict
 
 __all__ = ["ego_size", "route_poses", "pursue", "rollout", "predict", "within_reach", "first_hit", "arrival_times"]
 
@@ -101,32 +102,6 @@ def arrival_times(dist: np.ndarray, speed: float, accel_m_s2: float, v_max: np.n
     seg = np.diff(dist, prepend=0.0)
     v_mid = 0.5 * (v + np.concatenate([[max(speed, 0.3)], v[:-1]]))
     return np.cumsum(seg / np.maximum(v_mid, 0.3))
-
-
-def _path_arrays(ob: Obstacle) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    pts = np.asarray(ob.path, float).reshape(-1, 2)
-    seg = np.diff(pts, axis=0)
-    along = np.concatenate([[0.0], np.cumsum(np.hypot(seg[:, 0], seg[:, 1]))])
-    yaw = np.arctan2(seg[:, 1], seg[:, 0]) if len(seg) else np.array([ob.yaw])
-    yaw = np.concatenate([yaw, yaw[-1:]])
-    if len(seg):
-        yaw[0] = ob.yaw
-    return pts, along, yaw
-
-
-def predict(ob: Obstacle, times: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Footprint centres (J, 2) and headings (J,) of ``ob`` at ``times`` [s]: along its path at its
-    current speed (standing still at the path's end), else at constant velocity and heading."""
-    times = np.asarray(times, float)
-    pos, vel = np.asarray(ob.position, float), np.asarray(ob.velocity, float)
-    if len(ob.path) >= 2:
-        pts, along, yaw = _path_arrays(ob)
-        d = np.minimum(float(np.hypot(*vel)) * times, along[-1])
-        x = np.interp(d, along, pts[:, 0])
-        y = np.interp(d, along, pts[:, 1])
-        k = np.minimum(np.searchsorted(along, d, side="right") - 1, len(yaw) - 1)
-        return np.stack([x, y], axis=1), yaw[np.maximum(k, 0)]
-    return pos[None, :] + times[:, None] * vel[None, :], np.full(len(times), ob.yaw)
 
 
 def within_reach(obstacles: list[Obstacle], lo: np.ndarray, hi: np.ndarray, horizon_s: float) -> list[Obstacle]:

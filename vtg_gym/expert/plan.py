@@ -28,7 +28,7 @@ from vtg_gym.expert.lateral import lookahead_distance
 from vtg_gym.expert.longitudinal import curve_speed_limit
 from vtg_gym.expert.paths import pursue
 from vtg_gym.geometry import to_body_frame
-from vtg_gym.world.collision import CollisionClass
+from vtg_gym.collision import CollisionClass
 
 
 @dataclass(frozen=True)

@@ -18,6 +18,7 @@ import numpy as np
 from PIL import Image, ImageDraw
 
 from vtg_gym.town import Town
+from vtg_gym.town.markings import marking_polygons
 
 RESOLUTIONS_M = (0.1, 0.4, 1.6)
 
@@ -63,7 +64,6 @@ class GroundMap:
 @lru_cache(maxsize=4)
 def ground_map(town: Town) -> GroundMap:
     """Rasterise a town's ground (built once per town per process)."""
-    from vtg_gym.world.town_meshes import marking_polygons  # local: avoids an import cycle
 
     layout, style = town.layout, town.spec.style
     x0, y0, x1, y1 = layout.bounds

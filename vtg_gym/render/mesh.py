@@ -4,10 +4,15 @@ palette cell of its colour), and split into square tiles that can be hidden when
 
 from __future__ import annotations
 
+import hashlib
 import math
+import tempfile
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
+import pybullet as p
+from PIL import Image
 
 RGB = tuple[float, float, float]
 
@@ -139,3 +144,16 @@ def _subdivide(coords: np.ndarray, piece_m: float) -> np.ndarray:
         n = max(1, int(math.ceil(np.linalg.norm(b - a) / piece_m)))
         out.extend(a + (b - a) * (k / n) for k in range(1, n + 1))
     return np.asarray(out)
+
+
+def palette_texture(client: int, palette: Palette) -> int:
+    """Load the palette as a PyBullet texture (written once to a content-addressed temp file)."""
+    img = palette.image()
+    digest = hashlib.sha1(img.tobytes()).hexdigest()[:16]
+    path = Path(tempfile.gettempdir()) / "vtg_gym" / f"palette_{digest}.png"
+    if not path.exists():
+        path.parent.mkdir(parents=True, exist_ok=True)
+        tmp = path.with_suffix(f".{np.random.default_rng().integers(1 << 30)}.tmp.png")
+        Image.fromarray(img).save(tmp)
+        tmp.replace(path)
+    return p.loadTexture(str(path), physicsClientId=client)

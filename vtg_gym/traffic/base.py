@@ -7,7 +7,7 @@ from typing import Protocol
 
 import numpy as np
 
-from vtg_gym.world.collision import CollisionClass
+from vtg_gym.collision import CollisionClass
 
 
 @dataclass(frozen=True)

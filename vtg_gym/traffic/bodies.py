@@ -16,8 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 import pybullet as p
 
-from vtg_gym.render.mesh import Palette
-from vtg_gym.world.static_scene import palette_texture
+from vtg_gym.render.mesh import Palette, palette_texture
 
 RGB = tuple[float, float, float]
 PARK_XY = (-1.0e4, -1.0e4)  # where unused bodies wait

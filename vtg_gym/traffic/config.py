@@ -27,6 +27,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+from vtg_gym.town.markings import CROSSWALK_DISTANCE_M
+
 
 @dataclass(frozen=True)
 class VehicleBehaviour:
@@ -79,7 +81,8 @@ class PedestrianBehaviour:
     kerb_wait_offset_m: where a crossing pedestrian waits, inside the sidewalk from the kerb [m].
     min_spacing_m: the gap a walker keeps to the one ahead on its line [m].
     crosswalk_distance_m: the crossing of each junction arm is this far from the junction centre [m]
-        (just past the kerb corner, clear of the vehicles waiting at the stop line).
+        (just past the kerb corner, clear of the vehicles waiting at the stop line; the painted
+        zebras are at ``vtg_gym.town.markings.CROSSWALK_DISTANCE_M``, this default).
     junction_cross_probability: chance that a walker reaching a crosswalk crosses there.
     midblock_per_min: rate of spontaneous mid-block crossings per walker per minute.
     midblock_end_clearance_m: mid-block crossings stay this far from the crosswalks [m].
@@ -100,7 +103,7 @@ class PedestrianBehaviour:
     walk_offsets_m: tuple[float, float] = (1.0, 2.05)
     kerb_wait_offset_m: float = 0.4
     min_spacing_m: float = 0.9
-    crosswalk_distance_m: float = 16.0
+    crosswalk_distance_m: float = CROSSWALK_DISTANCE_M
     junction_cross_probability: float = 0.25
     midblock_per_min: float = 0.12
     midblock_end_clearance_m: float = 2.0

@@ -31,7 +31,7 @@ from vtg_gym.traffic.obb import vehicle_footprint
 from vtg_gym.traffic.pedestrians import Crowd, Mode
 from vtg_gym.traffic.sidewalks import SidewalkNetwork
 from vtg_gym.traffic.vehicles import VehicleFleet
-from vtg_gym.world.collision import CollisionClass
+from vtg_gym.collision import CollisionClass
 
 EGO_LANE_MAX_OFFSET_M = 2.5
 PATH_LENGTH_M = 40.0  # how far ahead a vehicle's ``Obstacle.path`` reaches [m]

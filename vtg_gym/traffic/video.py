@@ -23,7 +23,7 @@ from PIL import Image
 
 import vtg_gym  # noqa: F401  (registers the envs)
 from vtg_gym.traffic.pedestrians import Mode
-from vtg_gym.world.collision import CollisionClass
+from vtg_gym.collision import CollisionClass
 
 
 def demo_action(priv, horizon_s: float = 2.0) -> np.ndarray:

@@ -7,34 +7,16 @@ its own and pays for every triangle in the scene.
 
 from __future__ import annotations
 
-import hashlib
-import tempfile
-from pathlib import Path
-
 import numpy as np
 import pybullet as p
-from PIL import Image
 
 from vtg_gym.geometry import yaw_to_quaternion
-from vtg_gym.render.mesh import Palette
+from vtg_gym.render.mesh import Palette, palette_texture
 from vtg_gym.town import Town
 from vtg_gym.world.town_meshes import TILE_M, build_town_meshes
 
 GROUND_FRICTION = 1.0
 SOLID_KINDS = {"lamp", "tree", "pole", "fence", "building"}
-
-
-def palette_texture(client: int, palette: Palette) -> int:
-    """Load the palette as a PyBullet texture (written once to a content-addressed temp file)."""
-    img = palette.image()
-    digest = hashlib.sha1(img.tobytes()).hexdigest()[:16]
-    path = Path(tempfile.gettempdir()) / "vtg_gym" / f"palette_{digest}.png"
-    if not path.exists():
-        path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_suffix(f".{np.random.default_rng().integers(1 << 30)}.tmp.png")
-        Image.fromarray(img).save(tmp)
-        tmp.replace(path)
-    return p.loadTexture(str(path), physicsClientId=client)
 
 
 class StaticScene:

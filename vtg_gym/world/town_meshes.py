@@ -1,23 +1,18 @@
 """The town's static 3D look as triangle meshes: kerb faces and props. The flat ground (lots, roads,
-sidewalks, markings) is ray-cast from a raster instead (``vtg_gym.render.ground``); its marking
-polygons are defined here too, so the two stay one design."""
+sidewalks, markings) is ray-cast from a raster instead (``vtg_gym.render.ground``), its markings from
+``vtg_gym.town.markings``."""
 
 from __future__ import annotations
 
 import math
 
 import numpy as np
-from shapely.geometry import Polygon
 from shapely.geometry.polygon import orient
 
-from vtg_gym.geometry import right_of
 from vtg_gym.render.mesh import Palette, TiledMeshBuilder
 from vtg_gym.town import Prop, Town
-from vtg_gym.traffic.config import PedestrianBehaviour
 
 TILE_M = 40.0
-DASH_M, DASH_PERIOD_M, LINE_W_M = 3.0, 7.5, 0.15
-CROSSING_LENGTH_M = 3.0
 
 
 def build_town_meshes(town: Town, palette: Palette) -> TiledMeshBuilder:
@@ -41,47 +36,6 @@ def _rings(geom) -> list[np.ndarray]:
         poly = orient(poly, 1.0)
         out.append(np.asarray(poly.exterior.coords))
         out.extend(np.asarray(r.coords) for r in poly.interiors)
-    return out
-
-
-def _strip(a: np.ndarray, b: np.ndarray, width: float) -> Polygon:
-    d = (b - a) / np.linalg.norm(b - a)
-    n = right_of(d) * width / 2
-    return Polygon([a - n, b - n, b + n, a + n])
-
-
-def marking_polygons(town: Town) -> list[tuple[Polygon, tuple[float, float, float]]]:
-    """Road markings: a dashed centre line, solid edge lines, a zebra crossing on every junction arm
-    (where pedestrians cross, see ``vtg_gym.traffic``) and stop lines at junctions with a choice."""
-    spec, style, layout = town.spec, town.spec.style, town.layout
-    half = spec.road_width_m / 2
-    crossing = PedestrianBehaviour().crosswalk_distance_m
-    out = []
-    for road in layout.roads:
-        d, n = road.direction, right_of(road.direction)
-        clear = crossing + CROSSING_LENGTH_M / 2 + 1.4  # lines start past the crossing and stop line
-        length = road.length - 2 * clear
-        if length <= 0:
-            continue
-        a = road.start + d * clear
-        for s in np.arange(DASH_PERIOD_M / 2, length - DASH_M, DASH_PERIOD_M):
-            out.append((_strip(a + d * s, a + d * (s + DASH_M), LINE_W_M), style.marking_color))
-        for side in (1, -1):
-            off = n * side * (half - 0.35)
-            out.append((_strip(a + off, a + d * length + off, LINE_W_M * 0.8), style.edge_line_color))
-        for node, centre, out_dir in ((road.v, road.end, -d), (road.u, road.start, d)):
-            # A zebra crossing across the arm where pedestrians cross, and (at junctions with a
-            # choice) a stop line on the incoming lane just before it.
-            mid = centre + out_dir * crossing
-            across = right_of(out_dir)
-            for k in np.arange(-half + 0.45, half - 0.3, 1.0):
-                c = mid + across * (k + 0.25)
-                out.append((_strip(c - out_dir * CROSSING_LENGTH_M / 2, c + out_dir * CROSSING_LENGTH_M / 2, 0.5),
-                            style.marking_color))
-            if layout.junction_degree[node] >= 3:
-                stop = centre + out_dir * (crossing + CROSSING_LENGTH_M / 2 + 1.0)
-                incoming = -right_of(out_dir)  # the lane arriving at `node` lies left of the outgoing direction
-                out.append((_strip(stop + incoming * 0.15, stop + incoming * (half - 0.35), 0.4), style.marking_color))
     return out
 
 

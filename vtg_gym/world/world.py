@@ -16,7 +16,7 @@ from vtg_gym.traffic.base import make_traffic
 from vtg_gym.vehicles.spec import VehicleSpec
 from vtg_gym.vehicles.vehicle import Vehicle, VehicleState
 from vtg_gym.weather.effects import WeatherRenderer
-from vtg_gym.world.collision import CollisionClass
+from vtg_gym.collision import CollisionClass
 from vtg_gym.world.static_scene import StaticScene
 
 GRAVITY = 9.81
