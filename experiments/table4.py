@@ -21,41 +21,14 @@ from pathlib import Path
 from experiments.paths import portable
 from vtg_gym.benchmark.metrics import format_table
 from vtg_gym.benchmark.runner import BenchmarkConfig, run_benchmark
-from vtg_gym.benchmark.tasks import GROUPS, TASKS
-
-#: Paper Table IV, success % over 60 episodes per task (CARLA, AddNoise).
-PAPER_TABLE4 = {
-    "VTGNet": (93.3, 75.0, 43.3, 40.0, 35.0, 33.3),
-    "CILRS++": (95.0, 86.7, 15.0, 13.3, 23.3, 25.0),
-    "CILRS": (1.7, 3.3, 8.3, 3.3, 10.0, 3.3),
-}
-#: Table IV's column order: (group, traffic) -> task name.
-COLUMNS = [next(n for n, t in TASKS.items() if t.group == g and n.endswith(tr)) for g in GROUPS
-           for tr in ("Empty", "Dynamic")]
-SHORT = {"TrainingConditions": "Train", "NewVehicle": "NewVeh", "NewVehicleTown": "NewVeh&Town"}
-
-
-def column_title(task: str) -> str:
-    base, traffic = task.rsplit("-", 1)
-    return f"{SHORT.get(base, base)} {traffic}"
-
-
-def cell(r: dict | None) -> str:
-    if r is None:
-        return "-"
-    lo, hi = r["ci95"]
-    return f"{100 * r['success_rate']:.1f} [{100 * lo:.0f}, {100 * hi:.0f}]"
-
+from vtg_gym.benchmark.paper import COLUMNS, PAPER_TABLE4, column_title, grid_markdown
+from vtg_gym.benchmark.tasks import TASKS
 
 def render(results: dict[str, dict], walls: dict[str, float], episodes: int) -> str:
     head = "| agent | " + " | ".join(column_title(t) for t in COLUMNS) + " |"
     rule = "|---" * (len(COLUMNS) + 1) + "|"
     lines = [f"# Table IV: AddNoise benchmark, success % [95% CI], {episodes} episodes per task", "",
-             head, rule]
-    for agent, res in results.items():
-        lines.append(f"| {agent} | " + " | ".join(cell(res.get(t)) for t in COLUMNS) + " |")
-    for name, row in PAPER_TABLE4.items():
-        lines.append(f"| *{name} (paper, CARLA)* | " + " | ".join(f"*{v:.1f}*" for v in row) + " |")
+             *grid_markdown(results)]
     if "vtgnet" in results:
         lines += ["", "## VTGNet against the paper's row (percentage points)", "", head.replace("agent", "row"), rule]
         ours = [results["vtgnet"].get(t) for t in COLUMNS]
