@@ -105,3 +105,33 @@ def test_gymnasium_record_video_writes_a_playable_file(tmp_path):
     assert len(videos) == 1
     frames, size = read_mp4(tmp_path / videos[0])
     assert frames == 21 and size == (320, 240)
+
+
+class _StraightPlanner:
+    """An agent that plans 20 m straight ahead with a 1 m band, as a trajectory agent reports it."""
+
+    needs_camera = False
+    last_plan = np.column_stack([np.zeros(22), np.linspace(1.0, 20.0, 22), np.full(22, 5.0)])
+    last_plan_sigma_m = np.full(22, 1.0)
+
+
+def test_a_trajectory_agents_plan_and_band_are_drawn_ahead_of_the_ego(tmp_path):
+    from vtg_gym.benchmark.recording import EpisodeRecorder
+    from vtg_gym.render.overlay import BAND_RGB, PLAN_RGB
+
+    env = gym.make("vtg_gym/Drive-v0", render_mode="rgb_array", camera_enabled=False, traffic="empty")
+    obs, info = env.reset(seed=0)
+    rec = EpisodeRecorder(tmp_path / "v.mp4", 15)
+    rec.image(env, obs, info, _StraightPlanner())  # the first frame: no pose of a previous act yet
+    obs, _, _, _, info = env.step(np.zeros(3, np.float32))
+    image = rec.image(env, obs, info, _StraightPlanner())
+    def near(rgb):  # anti-aliased lines: within a few levels of the colour
+        return np.abs(image.astype(int) - np.array(rgb)).max(axis=2) < 25
+
+    plan, band = near(PLAN_RGB), near(BAND_RGB)
+    rows, cols = np.nonzero(plan)
+    assert plan.sum() > 50 and band.sum() > 50
+    assert abs(np.median(cols) - 160) < 20 and np.median(rows) < 200  # straight ahead, above the ego
+    assert rec.image(env, obs, info, None).shape == image.shape  # no agent: no plan, the same frame
+    rec.close(keep=False)
+    env.close()

@@ -29,8 +29,10 @@ from agents.train.checkpoint import load_model
 
 
 class TrajectoryAgent:
-    """Drive by tracking a trajectory model's plan. ``last_plan`` and ``last_uncertainty`` (the mean
-    predicted standard deviation of the plan's positions [m], or None) describe the latest step.
+    """Drive by tracking a trajectory model's plan. ``last_plan`` (22 x (x right, y forward [m], v
+    [m/s]) from the vehicle's centre), ``last_plan_sigma_m`` (each point's predicted standard
+    deviation [m], or None) and ``last_uncertainty`` (their mean, or None) describe the latest step;
+    a recorded video draws the plan and its band (``vtg_gym.benchmark.recording``).
 
     checkpoint: a trajectory model ('' = the released VTGNet). threads: torch threads.
     safe_stop_sigma_m: when > 0, a plan whose uncertainty exceeds it is not followed at speed: the
@@ -61,6 +63,7 @@ class TrajectoryAgent:
             raise ValueError(f"{checkpoint} holds {self.model_name!r}, not a trajectory model (use --agent cilrs)") from None
         self.tracker: TrajectoryTracker | None = None
         self.last_plan: np.ndarray | None = None
+        self.last_plan_sigma_m: np.ndarray | None = None
         self.last_uncertainty: float | None = None
 
     def reset(self, env: Any) -> None:
@@ -78,7 +81,9 @@ class TrajectoryAgent:
         plan = out.trajectory[0].double().numpy()
         self.last_plan = plan
         if out.log_var is not None:
-            self.last_uncertainty = float(torch.exp(0.5 * out.log_var[0, :, :2]).mean())
+            sigma = torch.exp(0.5 * out.log_var[0, :, :2]).double()
+            self.last_plan_sigma_m = sigma.mean(dim=1).numpy()  # per point, for the video overlay
+            self.last_uncertainty = float(sigma.mean())
         self.safe_stopping = bool(self.safe_stop_sigma_m and self.last_uncertainty is not None
                                   and self.last_uncertainty > self.safe_stop_sigma_m)
         if self.safe_stopping:  # the plan's path, at speeds that brake to a stop along it

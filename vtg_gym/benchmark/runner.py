@@ -138,7 +138,7 @@ def run_episode(ep: BenchmarkEpisode, setup: tuple[str, BenchmarkConfig, str, Re
     env, obs, info = start_episode(state.envs, agent, cfg, ep, render=record.enabled)
     recorder = EpisodeRecorder(video_file(Path(out), ep), env.metadata["render_fps"]) if record.enabled else None
     if recorder is not None:
-        recorder.frame(env, obs, info)
+        recorder.frame(env, obs, info, agent)
     steps = 0
     signals = getattr(agent, "signals", None)  # per-step numbers an agent reports (e.g. its uncertainty)
     trace: dict[str, list] = {"time_s": [], "route_progress_m": [], "speed": [], "noise": []}
@@ -153,7 +153,7 @@ def run_episode(ep: BenchmarkEpisode, setup: tuple[str, BenchmarkConfig, str, Re
         obs, _, terminated, truncated, info = env.step(action)
         steps += 1
         if recorder is not None:
-            recorder.frame(env, obs, info)
+            recorder.frame(env, obs, info, agent)
         if terminated or truncated:
             break
     row = {"task": ep.task, "index": s.index, "seed": s.seed, "town": s.town, "vehicle": s.vehicle,

@@ -1,5 +1,5 @@
-"""What is drawn over recorded frames, in one place for every caller: the route ahead on the chase
-view, a text panel (time, command, speed against the target, the AddNoise perturbation while it is
+"""What is drawn over recorded frames, in one place for every caller: the route ahead (and an agent's
+planned trajectory with its uncertainty band) on the chase view, a text panel (time, command, speed against the target, the AddNoise perturbation while it is
 active: the intended steer beside the applied one) and, on the last frame, the outcome with the
 collision class. ``compose`` puts the front camera (scaled to the chase view's height) beside the
 chase view. Needs OpenCV (extra ``video``)."""
@@ -13,6 +13,8 @@ import numpy as np
 from vtg_gym.sensors.camera import CameraConfig, CameraPose
 
 ROUTE_RGB = (40, 200, 255)  #: the route ahead
+PLAN_RGB = (255, 150, 0)  #: an agent's planned trajectory
+BAND_RGB = (255, 210, 120)  #: its +-1 sigma band
 PANEL_RGB = (255, 255, 255)  #: text
 ALERT_RGB = (255, 80, 60)  #: the perturbation, a failure
 
