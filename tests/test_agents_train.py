@@ -282,3 +282,17 @@ def test_evaluate_cli_writes_metrics_that_match_its_predictions(capsys):
     assert evaluate_main(["--checkpoint", str(cil / "best.pt"), "--data", fixture_dataset(), "--out", str(ev)]) == 2
     assert "not a trajectory model" in capsys.readouterr().err
     assert evaluate_main(["--checkpoint", str(cil / "nope.pt"), "--data", fixture_dataset(), "--out", str(ev)]) == 2
+
+
+def test_cosine_learning_rate_falls_from_lr_to_its_floor_over_the_epochs():
+    cfg = _cfg("x", lr=1e-3, lr_schedule="cosine", lr_min_ratio=0.1, epochs=4)
+    assert cfg.lr_at(0.0) == pytest.approx(1e-3) and cfg.lr_at(4.0) == pytest.approx(1e-4)
+    assert cfg.lr_at(2.0) == pytest.approx(0.55e-3)  # half-way: the mean of the two
+    assert all(cfg.lr_at(a) > cfg.lr_at(a + 0.5) for a in (0.0, 1.0, 2.5))
+    assert _cfg("x", lr=1e-3).lr_at(3.0) == 1e-3  # constant: the paper's
+    with pytest.raises(ValueError, match="--lr-schedule must be constant or cosine"):
+        _cfg("x", lr_schedule="step")
+    out = scratch_dir("cosine")
+    run_training(_cfg(out, lr=1e-3, lr_schedule="cosine", lr_min_ratio=0.1), tiny_config("vtgnet"), log=lambda *_: None)
+    lrs = [float(r["lr"]) for r in _rows(out / "log.csv")]  # the rate of each epoch's last step
+    assert 1e-4 < lrs[1] < lrs[0] < 1e-3 and lrs[1] < 2e-4

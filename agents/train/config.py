@@ -6,6 +6,8 @@ Every field below is a flag; its docstring is its ``--help``. The chosen model's
 
 from __future__ import annotations
 
+import math
+
 from dataclasses import dataclass, field
 from typing import Literal
 
@@ -46,6 +48,12 @@ class TrainConfig:
     """Compute each distinct frame's CNN features once per batch (off: every window on its own)."""
     lr: float = 1e-4
     """Adam learning rate (the paper: 1e-4)."""
+    lr_schedule: Literal["constant", "cosine"] = "constant"
+    """constant: --lr throughout (the paper). cosine: from --lr down to --lr-min-ratio x --lr over the
+    run's --epochs, set before every optimiser step (Loshchilov & Hutter 2017, no restarts); on
+    --resume a changed --epochs stretches the rest of the curve."""
+    lr_min_ratio: float = 0.05
+    """With --lr-schedule cosine: the last learning rate as a share of --lr."""
     weight_decay: float = 0.0
     """Adam L2 weight decay (the paper: none)."""
     zero_init_heads: bool = False
@@ -102,6 +110,14 @@ class TrainConfig:
     progress: bool = True
     """Show a progress bar."""
 
+    def lr_at(self, progress: float) -> float:
+        """The learning rate at ``progress`` epochs into the run (see ``lr_schedule``)."""
+        if self.lr_schedule == "constant":
+            return self.lr
+        low = self.lr * self.lr_min_ratio
+        frac = min(max(progress / max(self.epochs, 1), 0.0), 1.0)
+        return low + 0.5 * (self.lr - low) * (1.0 + math.cos(math.pi * frac))
+
     @property
     def use_fast_cpu(self) -> bool:
         """Whether ``fast_cpu`` is on here (``auto`` asks the CPU)."""
@@ -117,6 +133,10 @@ class TrainConfig:
         self.data = tuple(self.data)
         if not self.data:
             raise ValueError("--data needs at least one dataset directory")
+        if self.lr_schedule not in ("constant", "cosine"):
+            raise ValueError(f"--lr-schedule must be constant or cosine, got {self.lr_schedule!r}")
+        if not 0.0 <= self.lr_min_ratio <= 1.0:
+            raise ValueError(f"--lr-min-ratio must be in [0, 1], got {self.lr_min_ratio}")
         if not 0.0 <= self.beta_nll <= 1.0:
             raise ValueError(f"--beta-nll must be in [0, 1], got {self.beta_nll}")
         if not 0.0 <= self.history_dropout <= 1.0:

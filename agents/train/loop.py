@@ -182,6 +182,9 @@ def run_training(cfg: TrainConfig, model_cfg: Any | None = None, log: Callable[[
             hit_max = False
             for i in range(state["batch_in_epoch"], len(plan)):
                 batch = task.batch(data, plan[i])
+                lr = cfg.lr_at(epoch + i / len(plan))
+                for group in optimizer.param_groups:
+                    group["lr"] = lr
                 loss = task.loss(model, batch)
                 optimizer.zero_grad(set_to_none=True)
                 loss.backward()
@@ -229,7 +232,7 @@ def run_training(cfg: TrainConfig, model_cfg: Any | None = None, log: Callable[[
                 state["bad_epochs"] += 1
             row = {"epoch": round(progress, 4), "step": state["step"], "train_loss": train_loss, "val_loss": val_loss,
                    "best_val": state["best_val"], "samples_per_s": done_samples / max(epoch_s, 1e-9),
-                   "epoch_s": epoch_s, "lr": cfg.lr}
+                   "epoch_s": epoch_s, "lr": optimizer.param_groups[0]["lr"]}
             state["history"].append({k: float(v) for k, v in row.items()})
             epoch_log.append(row)
             log(f"epoch {progress:.4g}: train loss {train_loss:.4f}, val loss {val_loss:.4f}"
