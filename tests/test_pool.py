@@ -15,6 +15,18 @@ def test_a_worker_killed_mid_task_has_its_task_rerun_exactly_once(tmp_path, caps
     assert err.count("died (exit code -9); its episode is rerun by a new worker") == 1, err
 
 
+@pytest.mark.timeout(180)
+def test_a_killed_worker_never_deadlocks_the_others(tmp_path):
+    """A worker SIGKILLed just after sending a result used to be able to die holding a shared result
+    queue's write lock, and every other worker's results then never arrived (3 of 30 runs hung here
+    under load). Now each worker has its own pipe: 20 runs, each finishing every task once."""
+    for run in range(20):
+        d = tmp_path / str(run)
+        d.mkdir()
+        results = sorted(run_jobs("pool_jobs:square_or_die_once", list(range(6)), {"dir": str(d), "die_on": 1}, 2))
+        assert results == [(i, i * i) for i in range(6)]
+
+
 def test_workers_that_keep_dying_stop_the_run_with_a_clear_error(tmp_path):
     with pytest.raises(WorkerError, match="workers died 3 times"):
         list(run_jobs("pool_jobs:always_die", [1, 2, 3], {}, 2, max_restarts=2))

@@ -18,7 +18,9 @@ from __future__ import annotations
 import ctypes
 import importlib
 import multiprocessing as mp
+import multiprocessing.connection
 import os
+import pickle
 import queue
 import signal
 import sys
@@ -77,9 +79,9 @@ def _worker_main(wid: int, job_spec: str, setup: Any, inbox, outbox, parent_pid:
         key, task = item
         try:
             result, state = job(task, setup, state)
-            outbox.put(("done", wid, key, result))
+            outbox.send(("done", wid, key, result))
         except Exception:  # reported to the parent, which stops the run
-            outbox.put(("error", wid, key, traceback.format_exc()))
+            outbox.send(("error", wid, key, traceback.format_exc()))
     if state is not None and hasattr(state, "close"):
         state.close()
 
@@ -118,11 +120,14 @@ def run_jobs(job_spec: str, tasks: list[Any], setup: Any, workers: int, max_rest
 
 
 def _run_pool(job_spec: str, tasks: list[Any], setup: Any, workers: int, max_restarts: int):
+    # Each worker sends its results on its own pipe, synchronously: a worker killed mid-send can only
+    # break its own pipe. (One shared Queue deadlocks: a worker killed while its feeder thread holds
+    # the queue's write lock blocks every other worker's results for good.)
     ctx = mp.get_context("spawn")
-    outbox = ctx.Queue()
     pending = deque(enumerate(tasks))
     procs: dict[int, Any] = {}
     inboxes: dict[int, Any] = {}
+    results: dict[int, Any] = {}  # wid -> the read end of its result pipe
     busy: dict[int, tuple[int, Any]] = {}
     restarts = 0
     next_wid = 0
@@ -131,10 +136,13 @@ def _run_pool(job_spec: str, tasks: list[Any], setup: Any, workers: int, max_res
         nonlocal next_wid
         wid, next_wid = next_wid, next_wid + 1
         inboxes[wid] = ctx.Queue()
+        reader, writer = ctx.Pipe(duplex=False)
         with _single_threaded_children():
-            procs[wid] = ctx.Process(target=_worker_main, args=(wid, job_spec, setup, inboxes[wid], outbox, os.getpid()),
+            procs[wid] = ctx.Process(target=_worker_main, args=(wid, job_spec, setup, inboxes[wid], writer, os.getpid()),
                                      daemon=True, name=f"vtg-worker-{wid}")
             procs[wid].start()
+        writer.close()  # the worker holds the write end: its death ends the pipe
+        results[wid] = reader
         return wid
 
     def feed(wid: int) -> None:
@@ -143,30 +151,44 @@ def _run_pool(job_spec: str, tasks: list[Any], setup: Any, workers: int, max_res
             busy[wid] = (key, task)
             inboxes[wid].put((key, task))
 
+    def replace_dead() -> None:
+        nonlocal restarts
+        for wid in list(busy):
+            if procs[wid].is_alive():
+                continue
+            procs[wid].join(timeout=1.0)
+            code = procs[wid].exitcode
+            pending.appendleft(busy.pop(wid))  # killed mid-task: hand its task to a new worker
+            procs.pop(wid)
+            conn = results.pop(wid, None)
+            if conn is not None:
+                conn.close()
+            restarts += 1
+            if restarts > max_restarts:
+                raise WorkerError(f"workers died {restarts} times (last exit code {code}); giving up")
+            print(f"[vtg_gym] worker {wid} died (exit code {code}); its episode is rerun by a new worker",
+                  file=sys.stderr)
+            feed(start_worker())
+
     try:
         for _ in range(workers):
             feed(start_worker())
         while busy:
-            try:
-                kind, wid, key, payload = outbox.get(timeout=1.0)
-            except queue.Empty:
-                for wid in list(busy):
-                    if not procs[wid].is_alive():  # killed mid-task: hand its task to a new worker
-                        code = procs[wid].exitcode
-                        pending.appendleft(busy.pop(wid))
-                        procs.pop(wid)
-                        restarts += 1
-                        if restarts > max_restarts:
-                            raise WorkerError(f"workers died {restarts} times (last exit code {code}); giving up")
-                        print(f"[vtg_gym] worker {wid} died (exit code {code}); its episode is rerun by a new worker",
-                              file=sys.stderr)
-                        feed(start_worker())
-                continue
-            if kind == "error":
-                raise WorkerError(f"task {tasks[key]!r} failed in worker {wid}:\n{payload}")
-            _, task = busy.pop(wid)
-            feed(wid)
-            yield task, payload
+            by_conn = {conn: wid for wid, conn in results.items()}
+            ready = mp.connection.wait(list(by_conn), timeout=1.0)
+            for conn in ready:
+                wid = by_conn[conn]
+                try:
+                    kind, _, key, payload = conn.recv()
+                except (EOFError, OSError, pickle.UnpicklingError):
+                    results.pop(wid).close()  # it died (maybe mid-send): replace_dead hands its task on
+                    continue
+                if kind == "error":
+                    raise WorkerError(f"task {tasks[key]!r} failed in worker {wid}:\n{payload}")
+                _, task = busy.pop(wid)
+                feed(wid)
+                yield task, payload
+            replace_dead()
     finally:
         for wid, proc in procs.items():
             if proc.is_alive():
@@ -181,6 +203,8 @@ def _run_pool(job_spec: str, tasks: list[Any], setup: Any, workers: int, max_res
             if proc.is_alive():
                 proc.kill()
                 proc.join(timeout=2.0)
+        for conn in results.values():
+            conn.close()
 
 
 def run_all(job_spec: str, tasks: list[Any], setup: Any, workers: int,
