@@ -6,13 +6,13 @@ import json
 import sys
 
 import pytest
+import ray
 
 from vtg_gym.benchmark.runner import BenchmarkConfig, run_benchmark
 from vtg_gym.collect.plan import CollectConfig
 from vtg_gym.collect.run import collect
 from vtg_gym.jobs.backend import Backend
 
-ray = pytest.importorskip("ray")
 pytestmark = pytest.mark.slow
 RAY = Backend("ray")
 

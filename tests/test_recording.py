@@ -13,8 +13,7 @@ import vtg_gym  # noqa: F401
 from vtg_gym.benchmark.recording import RecordConfig
 from vtg_gym.benchmark.runner import BenchmarkConfig, run_benchmark
 
-cv2 = pytest.importorskip("cv2")
-from vtg_gym.render.video import Mp4Writer, read_mp4  # noqa: E402
+from vtg_gym.render.video import Mp4Writer, read_mp4
 
 SHORT = (60.0, 80.0)
 
@@ -94,7 +93,6 @@ def test_the_route_ahead_projects_onto_the_road_in_front_of_the_chase_camera():
 
 
 def test_gymnasium_record_video_writes_a_playable_file(tmp_path):
-    pytest.importorskip("moviepy")
     env = gym.make("vtg_gym/Drive-v0", render_mode="rgb_array", camera_enabled=False, route_length_m=SHORT)
     env = gym.wrappers.RecordVideo(env, str(tmp_path), episode_trigger=lambda e: True, disable_logger=True)
     env.reset(seed=0)

@@ -9,7 +9,6 @@ from vtg_gym.report.build import main
 from vtg_gym.report.figures import failure_map
 from vtg_gym.report.runs import load_runs
 
-pytest.importorskip("matplotlib")
 SHORT = (60.0, 80.0)
 
 
@@ -19,19 +18,11 @@ def two_runs(tmp_path_factory):
     task = ("TrainingConditions-Empty",)
     run_benchmark(root / "expert", BenchmarkConfig(agent="expert", tasks=task, episodes_per_task=2,
                                                    route_length_m=SHORT), progress=False)
-    record = RecordConfig("failures") if _has_cv2() else RecordConfig()
+    record = RecordConfig("failures")
     run_benchmark(root / "left", BenchmarkConfig(agent="file_agents:look_and_steer_left", tasks=task,
                                                  episodes_per_task=2, route_length_m=SHORT), progress=False,
                   record=record)
     return root
-
-
-def _has_cv2():
-    try:
-        import cv2  # noqa: F401
-    except ImportError:
-        return False
-    return True
 
 
 def test_the_report_holds_both_agents_their_failures_and_the_videos(two_runs, tmp_path, capsys):
@@ -48,10 +39,9 @@ def test_the_report_holds_both_agents_their_failures_and_the_videos(two_runs, tm
     runs = load_runs([str(two_runs / "expert"), str(two_runs / "left")])
     _, markers = failure_map(runs, "Town01", tmp_path / "map.png")
     assert markers == len(runs[1].failures) == 2 and not runs[0].failures
-    if _has_cv2():
-        assert page.count(">mp4</a>") == 2  # each failure's video, linked relative to the page
-        link = page.split("href='")[1].split("'")[0]
-        assert (out / link).resolve().is_file()
+    assert page.count(">mp4</a>") == 2  # each failure's video, linked relative to the page
+    link = page.split("href='")[1].split("'")[0]
+    assert (out / link).resolve().is_file()
 
 
 def test_not_a_run_directory_is_a_clear_error(tmp_path, capsys):
