@@ -11,8 +11,10 @@ from __future__ import annotations
 import json
 import math
 import os
+import signal
 import time
 from collections.abc import Callable
+from contextlib import contextmanager
 from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
 from typing import Any
@@ -65,6 +67,19 @@ def _fresh_state(cfg: TrainConfig) -> dict[str, Any]:
 
 def _epoch_seed(seed: int, epoch: int) -> int:
     return (seed * 1_000_003 + epoch * 7919 + 17) % (2 ** 63)
+
+
+@contextmanager
+def _signals_deferred():
+    """Hold SIGINT and SIGTERM until the block ends. An interrupt inside ``optimizer.step`` could leave
+    Adam's state half-made (a parameter's first step sets ``exp_avg`` before ``exp_avg_sq``), and the
+    checkpoint written on the way out then fails to resume (KeyError 'exp_avg_sq')."""
+    blocked = {signal.SIGINT, signal.SIGTERM}
+    old = signal.pthread_sigmask(signal.SIG_BLOCK, blocked)
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, old)
 
 
 def evaluate_loss(task: Any, model: torch.nn.Module, data: OfflineData, split: str) -> float:
@@ -188,15 +203,16 @@ def run_training(cfg: TrainConfig, model_cfg: Any | None = None, log: Callable[[
                 loss = task.loss(model, batch)
                 optimizer.zero_grad(set_to_none=True)
                 loss.backward()
-                optimizer.step()
                 value = float(loss.detach())
                 if not math.isfinite(value):
                     raise FloatingPointError(f"training loss became {value} at step {state['step'] + 1}")
                 n = len(batch)
-                state["step"] += 1
-                state["batch_in_epoch"] = i + 1
-                state["epoch_loss_sum"] += value * n
-                state["epoch_samples"] += n
+                with _signals_deferred():  # Ctrl-C / SIGTERM land after the step and its bookkeeping
+                    optimizer.step()
+                    state["step"] += 1
+                    state["batch_in_epoch"] = i + 1
+                    state["epoch_loss_sum"] += value * n
+                    state["epoch_samples"] += n
                 done_samples += n
                 window_loss += value * n
                 window_n += n
