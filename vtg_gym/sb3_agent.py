@@ -16,7 +16,9 @@ model saved by :func:`save_model` carries its ``vtg_env_options``; otherwise the
 from its observation space. ``reset(env)`` checks the model's observation and action spaces against
 the env's and raises ValueError naming every key that differs. A model trained on an earlier, shorter
 ``state`` vector (features are only ever appended, ``vtg_gym.envs.state_obs``) is fed the first
-features it knows, with a note.
+features it knows, with a note. A model whose action space is the 2-d ``[steer, accel]`` box
+(:mod:`vtg_gym.wrappers.steer_accel`, ``--action accel`` of the training CLIs) drives through
+``to_pedals``.
 
 SB3 and imitation files are pickles (SB3's own ``load`` runs cloudpickle): load only files you trust.
 Needs the ``rl`` extra (``pip install "vtg_gym[rl]"``).
@@ -30,6 +32,8 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
+
+from vtg_gym.wrappers.steer_accel import is_accel_space, to_pedals
 
 #: SB3 algorithms by name (a literal table: a new one is one line).
 ALGOS: dict[str, str] = {
@@ -193,6 +197,7 @@ class SB3Agent:
         self.policy.set_training_mode(False)
         self.observation_space = self.policy.observation_space
         self.action_space = self.policy.action_space
+        self.accel = is_accel_space(self.action_space)  # acts in [steer, accel]: mapped to the pedals
         key = _image_key(self.observation_space)
         self.needs_camera = key is not None
         self._take: int | None = None  # leading state features to feed (an older, shorter vector)
@@ -214,7 +219,11 @@ class SB3Agent:
                   f"{env.observation_space.shape[0]} state features: it is fed those")
         self._take = take
         problems = [] if take is not None else space_mismatches(self.observation_space, env.observation_space)
-        if self.action_space != env.action_space:
+        if self.accel:
+            if not (isinstance(env.action_space, gym.spaces.Box) and env.action_space.shape == (3,)):
+                problems.append(f"action space: model [steer, accel] {self.action_space}, env {env.action_space} "
+                                "(not [steer, throttle, brake])")
+        elif self.action_space != env.action_space:
             problems.append(f"action space: model {self.action_space}, env {env.action_space}")
         if problems:
             raise ValueError(f"SB3 model {self.path} does not fit this env: " + "; ".join(problems)
@@ -224,4 +233,6 @@ class SB3Agent:
         if self._take is not None:
             obs = np.asarray(obs)[..., :self._take]
         action, _ = self.policy.predict(obs, deterministic=self.deterministic)
+        if self.accel:
+            return to_pedals(np.asarray(action, np.float32).reshape(2))
         return np.asarray(action, np.float32).reshape(3)

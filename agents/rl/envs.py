@@ -11,12 +11,20 @@ class TaskEnv:
     """``TaskEnv("TrainingConditions-Empty", {"observation": "state"}, noise=True, seed=0)()`` builds the
     task's env (its town, vehicle and traffic, all five weathers) with the extra env ``options``, behind
     AddNoise with the benchmark's 5 s period (``noise=False``: no perturbation) and a Monitor that logs
-    each episode's ``outcome``, and resets it with ``seed``."""
+    each episode's ``outcome``, and resets it with ``seed``. ``action="accel"`` puts
+    :class:`~vtg_gym.wrappers.steer_accel.SteerAccel` between them: the agent acts in [steer, accel]."""
 
     task: str
     options: dict[str, Any] = field(default_factory=dict)
     noise: bool = True
     seed: int = 0
+    action: str = "pedals"
+
+    def __post_init__(self) -> None:
+        from vtg_gym.strict import choice
+        from vtg_gym.wrappers.steer_accel import ACTIONS
+
+        choice(self.action, ACTIONS, "action")
 
     def __call__(self):
         import gymnasium as gym
@@ -30,6 +38,10 @@ class TaskEnv:
         env = gym.make("vtg_gym/Drive-v0", town=t.town, vehicle=t.vehicle, traffic=t.traffic, weather="all",
                        **self.options)
         env = AddNoise(env, period_s=5.0, enabled=self.noise, seed=self.seed)
+        if self.action == "accel":
+            from vtg_gym.wrappers.steer_accel import SteerAccel
+
+            env = SteerAccel(env)
         env = Monitor(env, info_keywords=("outcome",))
         env.reset(seed=self.seed)
         return env

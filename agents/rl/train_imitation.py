@@ -67,6 +67,10 @@ class ILConfig:
     """Hidden layer widths of the policy MLP."""
     n_envs: int = 2
     """Parallel envs (SubprocVecEnv, one process each)."""
+    action: Literal["pedals", "accel"] = "pedals"
+    """The policy's action: pedals, the env's [steer, throttle, brake]; accel, [steer, accel] with accel in
+    [-1, 1] (> 0 throttle, < 0 brake; vtg_gym.wrappers.steer_accel): a regressed brake near 0 cannot
+    hold the car still. --agent sb3 maps it back by itself."""
     noise: bool = True
     """AddNoise steering perturbations while collecting (the benchmark's 5 s period)."""
     seed: int = 0
@@ -93,7 +97,7 @@ def make_venv(cfg: ILConfig):
     from vtg_gym.expert.sb3 import LatestInfos
 
     options = {**POLICY_ENV_OPTIONS, "privileged_info": True}
-    venv = SubprocVecEnv([TaskEnv(cfg.task, options, cfg.noise, cfg.seed + i) for i in range(cfg.n_envs)])
+    venv = SubprocVecEnv([TaskEnv(cfg.task, options, cfg.noise, cfg.seed + i, cfg.action) for i in range(cfg.n_envs)])
     return LatestInfos(venv)
 
 
@@ -221,7 +225,7 @@ def train(cfg: ILConfig) -> Path:
     (out / "config.json").write_text(json.dumps(as_dict(cfg), indent=2))
     t0 = time.time()
     result = (train_bc if cfg.method == "bc" else train_dagger)(cfg, out)
-    result.update(method=cfg.method, task=cfg.task, wall_s=round(time.time() - t0, 1),
+    result.update(method=cfg.method, task=cfg.task, action=cfg.action, wall_s=round(time.time() - t0, 1),
                   env_options=POLICY_ENV_OPTIONS)
     (out / "result.json").write_text(json.dumps(result, indent=2))
     print(f"{cfg.method} on {cfg.task}: {result['expert_labels']} expert labels in {result['wall_s']} s; "

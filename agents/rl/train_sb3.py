@@ -43,6 +43,10 @@ class RLConfig:
     """Camera height for camera observations [px]."""
     camera_width: int = 200
     """Camera width for camera observations [px]."""
+    action: Literal["pedals", "accel"] = "pedals"
+    """The policy's action: pedals, the env's [steer, throttle, brake]; accel, [steer, accel] with accel in
+    [-1, 1] (> 0 throttle, < 0 brake; vtg_gym.wrappers.steer_accel): a regressed brake near 0 cannot
+    hold the car still. --agent sb3 maps it back by itself."""
     timesteps: int = 1_000_000
     """Env steps in all (15 per simulated second)."""
     n_envs: int = 2
@@ -109,7 +113,7 @@ def make_env(cfg: RLConfig, rank: int) -> TaskEnv:
     plus the training-only reward weights."""
     weights = cfg.reward_weights()
     options = {**cfg.env_options(), **({"reward": weights} if weights else {})}
-    return TaskEnv(cfg.task, options, cfg.noise, cfg.seed + rank)
+    return TaskEnv(cfg.task, options, cfg.noise, cfg.seed + rank, cfg.action)
 
 
 def init_weights(model: Any, path: Path) -> None:

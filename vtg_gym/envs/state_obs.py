@@ -105,10 +105,11 @@ def _nearest_in_corridor(route: Route, s_ego: float, ego: VehicleState, spec: Ve
     return best
 
 
-def _first_crossing(route: Route, s_ego: float, ego: VehicleState, spec: VehicleSpec,
-                    obstacles: list[Obstacle], kind: CollisionClass) -> tuple[float, float]:
-    """(gap [m], time [s]) to the first road user of ``kind`` predicted to cross into the corridor."""
-    best = (CORRIDOR_RANGE_M, CROSSING_HORIZON_S)
+def _first_crossings(route: Route, s_ego: float, ego: VehicleState, spec: VehicleSpec,
+                     obstacles: list[Obstacle]) -> dict[CollisionClass, tuple[float, float]]:
+    """Per kind of ``_KINDS``: (gap [m], time [s]) to the first road user of that kind predicted to
+    cross into the corridor (the route window is built once for all kinds)."""
+    best = {kind: (CORRIDOR_RANGE_M, CROSSING_HORIZON_S) for _, kind in _KINDS}
     front = s_ego + spec.length_m / 2
     lo = int(np.searchsorted(route.s, front))
     hi = int(np.searchsorted(route.s, front + CORRIDOR_RANGE_M))
@@ -118,7 +119,7 @@ def _first_crossing(route: Route, s_ego: float, ego: VehicleState, spec: Vehicle
     tangent = np.stack([np.cos(yaw), np.sin(yaw)], 1)
     times = np.arange(0.0, CROSSING_HORIZON_S + 1e-9, CROSSING_STEP_S)
     for ob in obstacles:
-        if ob.kind != kind:
+        if ob.kind not in best:
             continue
         reach = CORRIDOR_RANGE_M + float(np.hypot(*ob.velocity)) * CROSSING_HORIZON_S + ob.length
         if np.linalg.norm(np.asarray(ob.position, float) - ego.position[:2]) > reach:
@@ -136,8 +137,8 @@ def _first_crossing(route: Route, s_ego: float, ego: VehicleState, spec: Vehicle
             continue  # in the corridor now (the gap features above) or never within the horizon
         j = int(np.argmax(inside))
         gap = max(float(s[near[j]] + along[j] - half_along[j] - front), 0.0)
-        if (times[j], gap) < (best[1], best[0]):
-            best = (gap, float(times[j]))
+        if (times[j], gap) < (best[ob.kind][1], best[ob.kind][0]):
+            best[ob.kind] = (gap, float(times[j]))
     return best
 
 
@@ -153,8 +154,9 @@ def state_vector(route: Route, s_ego: float, lateral: float, heading_error: floa
     values += [float(command == k) for k in range(3)]
     for _, kind in _KINDS:
         values += list(_nearest_in_corridor(route, s_ego, ego, spec, obstacles, kind))
+    crossings = _first_crossings(route, s_ego, ego, spec, obstacles)
     for _, kind in _KINDS:
-        values += list(_first_crossing(route, s_ego, ego, spec, obstacles, kind))
+        values += list(crossings[kind])
     out = np.asarray(values, np.float64) / _SCALES
     return np.clip(out, -STATE_BOUND, STATE_BOUND).astype(np.float32)
 

@@ -13,7 +13,8 @@ each sub-env with its own :class:`ExpertAgent`, in one of two ways:
 - **an in-process DummyVecEnv** without the option: the expert reads ``venv.envs[i].unwrapped.privileged()``.
 
 It ignores the observation it is given and notices new episodes by itself, so ``episode_start`` is not
-needed. Needs the ``rl`` extra (SB3).
+needed. Over a VecEnv of :class:`~vtg_gym.wrappers.steer_accel.SteerAccel` envs it answers in
+``[steer, accel]`` (:func:`~vtg_gym.wrappers.steer_accel.from_pedals` of its own action). Needs the ``rl`` extra (SB3).
 """
 
 from __future__ import annotations
@@ -27,6 +28,7 @@ from stable_baselines3.common.vec_env import DummyVecEnv, VecEnv, VecEnvWrapper
 
 from vtg_gym.envs.privileged_info import PRIVILEGED_KEY
 from vtg_gym.expert.agent import ExpertAgent
+from vtg_gym.wrappers.steer_accel import from_pedals, is_accel_space
 
 
 class LatestInfos(VecEnvWrapper):
@@ -75,6 +77,11 @@ class ExpertPolicy(BasePolicy):
                                 f"(got {type(venv).__name__})")
         self.agents = [ExpertAgent(**expert_options) for _ in range(venv.num_envs)]
         self._ready = [False] * len(self.agents)
+        self._accel = is_accel_space(venv.action_space)
+
+    def _answer(self, actions: list[np.ndarray]) -> np.ndarray:
+        out = np.stack(actions).astype(np.float32)
+        return from_pedals(out) if self._accel else out
 
     def _predict(self, observation, deterministic: bool = False) -> th.Tensor:  # pragma: no cover - predict is overridden
         raise NotImplementedError("ExpertPolicy overrides predict()")
@@ -86,11 +93,11 @@ class ExpertPolicy(BasePolicy):
                 raise ValueError(f"ExpertPolicy: a sub-env's info has no {PRIVILEGED_KEY!r} (make the envs with "
                                  "privileged_info=True, and reset the VecEnv through LatestInfos first)")
             actions = [agent.act(None, info) for agent, info in zip(self.agents, infos)]
-            return np.stack(actions).astype(np.float32), state
+            return self._answer(actions), state
         actions = []
         for i, (agent, env) in enumerate(zip(self.agents, self._venv.envs)):
             if not self._ready[i] or (episode_start is not None and bool(episode_start[i])):
                 agent.reset(env)
                 self._ready[i] = True
             actions.append(agent.act(None, None))
-        return np.stack(actions).astype(np.float32), state
+        return self._answer(actions), state

@@ -10,6 +10,7 @@ from typing import Any
 
 import numpy as np
 
+from vtg_gym.render.video import require_cv2
 from vtg_gym.sensors.camera import CameraConfig, CameraPose
 
 ROUTE_RGB = (40, 200, 255)  #: the route ahead
@@ -17,12 +18,6 @@ PLAN_RGB = (255, 150, 0)  #: an agent's planned trajectory
 BAND_RGB = (255, 210, 120)  #: its +-1 sigma band
 PANEL_RGB = (255, 255, 255)  #: text
 ALERT_RGB = (255, 80, 60)  #: the perturbation, a failure
-
-
-def _cv2():
-    from vtg_gym.render.video import _cv2 as load
-
-    return load()
 
 
 def project_world(config: CameraConfig, pose: CameraPose, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -46,7 +41,7 @@ def draw_path(image: np.ndarray, uv: np.ndarray, front: np.ndarray, rgb: tuple[i
     """A polyline through the points in front of the camera, in place."""
     pts = np.round(uv[front]).astype(np.int32)
     if len(pts) >= 2:
-        _cv2().polylines(image, [pts.reshape(-1, 1, 2)], False, rgb, thickness, lineType=16)
+        require_cv2().polylines(image, [pts.reshape(-1, 1, 2)], False, rgb, thickness, lineType=16)
 
 
 def panel_lines(info: dict[str, Any], target_kmh: float) -> list[str]:
@@ -63,7 +58,7 @@ def panel_lines(info: dict[str, Any], target_kmh: float) -> list[str]:
 
 def draw_panel(image: np.ndarray, lines: list[str]) -> None:
     """Text lines at the top left over a dark band, in place (alerts in red)."""
-    cv2 = _cv2()
+    cv2 = require_cv2()
     scale, height = 0.45, 16
     band = image[: 6 + height * len(lines), : 230]
     band[:] = (band * 0.4).astype(np.uint8)
@@ -80,5 +75,5 @@ def compose(camera: np.ndarray | None, chase: np.ndarray) -> np.ndarray:
         return chase
     h = chase.shape[0]
     w = max(2, 2 * round(camera.shape[1] * h / camera.shape[0] / 2))  # even: MP4 codecs need even sizes
-    scaled = _cv2().resize(np.ascontiguousarray(camera), (w, h), interpolation=0)  # INTER_NEAREST
+    scaled = require_cv2().resize(np.ascontiguousarray(camera), (w, h), interpolation=0)  # INTER_NEAREST
     return np.concatenate([scaled, chase], axis=1)

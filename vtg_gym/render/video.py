@@ -18,7 +18,8 @@ import numpy as np
 CODECS = ("avc1", "mp4v")  #: tried in this order
 
 
-def _cv2():
+def require_cv2():
+    """The ``cv2`` module (OpenCV), or ImportError naming the ``video`` extra."""
     try:
         import cv2
     except ImportError as e:
@@ -29,7 +30,7 @@ def _cv2():
 @lru_cache(maxsize=1)
 def mp4_codec() -> str:
     """The first codec of ``CODECS`` that writes a readable MP4 here; RuntimeError if none does."""
-    cv2 = _cv2()
+    cv2 = require_cv2()
     with tempfile.TemporaryDirectory() as d:
         for codec in CODECS:
             path = os.path.join(d, f"probe_{codec}.mp4")
@@ -56,7 +57,7 @@ class Mp4Writer:
         self._writer = None
 
     def write(self, rgb: np.ndarray) -> None:
-        cv2 = _cv2()
+        cv2 = require_cv2()
         rgb = np.asarray(rgb)
         if rgb.ndim != 3 or rgb.shape[2] != 3 or rgb.dtype != np.uint8:
             raise ValueError(f"a frame must be HxWx3 uint8, got {rgb.shape} {rgb.dtype}")
@@ -94,7 +95,7 @@ class Mp4Writer:
 
 def read_mp4(path: str | Path) -> tuple[int, tuple[int, int]]:
     """(frame count, (width, height)) of an MP4, by decoding every frame with OpenCV."""
-    cv2 = _cv2()
+    cv2 = require_cv2()
     cap = cv2.VideoCapture(str(path))
     n, size = 0, (0, 0)
     while True:
