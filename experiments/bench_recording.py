@@ -13,7 +13,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from vtg_gym.benchmark.recording import RecordConfig
+from vtg_gym.jobs.recording import RecordConfig
 from vtg_gym.benchmark.runner import BenchmarkConfig, run_benchmark
 
 

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 import vtg_gym  # noqa: F401
-from vtg_gym.benchmark.recording import RecordConfig
+from vtg_gym.jobs.recording import RecordConfig
 from vtg_gym.benchmark.runner import BenchmarkConfig, run_benchmark
 
 from vtg_gym.render.video import Mp4Writer, read_mp4
@@ -114,7 +114,7 @@ class _StraightPlanner:
 
 
 def test_a_trajectory_agents_plan_and_band_are_drawn_ahead_of_the_ego(tmp_path):
-    from vtg_gym.benchmark.recording import EpisodeRecorder
+    from vtg_gym.jobs.recording import EpisodeRecorder
     from vtg_gym.render.overlay import BAND_RGB, PLAN_RGB
 
     env = gym.make("vtg_gym/Drive-v0", render_mode="rgb_array", camera_enabled=False, traffic="empty")
@@ -133,3 +133,25 @@ def test_a_trajectory_agents_plan_and_band_are_drawn_ahead_of_the_ego(tmp_path):
     assert rec.image(env, obs, info, None).shape == image.shape  # no agent: no plan, the same frame
     rec.close(keep=False)
     env.close()
+
+
+def test_collector_records_videos_beside_the_episodes_and_the_data_stay_the_same(tmp_path):
+    from vtg_gym.collect.plan import CollectConfig
+    from vtg_gym.collect.run import collect
+    from vtg_gym.dataset import load
+
+    cfg = CollectConfig(traffic=("empty",), weathers=("clear_day", "rainy_sunset"), episodes_per_weather=1,
+                        resolution=(24, 48), route_length_m=SHORT)
+    collect(tmp_path / "plain", cfg, workers=1, progress=False)
+    collect(tmp_path / "rec", cfg, workers=1, progress=False, record=RecordConfig("all", max_videos=1))
+    plain, rec = load(tmp_path / "plain"), load(tmp_path / "rec")
+    for a, b in zip(plain, rec):
+        assert a.keys() == b.keys()
+        for k in a.keys():
+            np.testing.assert_array_equal(a[k], b[k])
+    videos = sorted((tmp_path / "rec" / "episodes").glob("*.mp4"))
+    assert [p.name for p in videos] == ["ep_000000.mp4"]  # --record-max 1: the first by episode id
+    frames, size = read_mp4(videos[0])
+    assert frames == len(rec[0]) + 1  # the reset, then every step
+    assert size == (480 + 320, 240)  # the 24x48 camera scaled to the chase view's 240 px, beside it
+    assert len(load(tmp_path / "rec")) == 2  # the videos are not episodes

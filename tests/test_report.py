@@ -3,7 +3,7 @@ episode table with its video link, and clear errors."""
 
 import pytest
 
-from vtg_gym.benchmark.recording import RecordConfig
+from vtg_gym.jobs.recording import RecordConfig
 from vtg_gym.benchmark.runner import BenchmarkConfig, run_benchmark
 from vtg_gym.report.build import main
 from vtg_gym.report.figures import failure_map

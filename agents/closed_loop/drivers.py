@@ -32,7 +32,7 @@ class TrajectoryAgent:
     """Drive by tracking a trajectory model's plan. ``last_plan`` (22 x (x right, y forward [m], v
     [m/s]) from the vehicle's centre), ``last_plan_sigma_m`` (each point's predicted standard
     deviation [m], or None) and ``last_uncertainty`` (their mean, or None) describe the latest step;
-    a recorded video draws the plan and its band (``vtg_gym.benchmark.recording``).
+    a recorded video draws the plan and its band (``vtg_gym.jobs.recording``).
 
     checkpoint: a trajectory model ('' = the released VTGNet). threads: torch threads.
     safe_stop_sigma_m: when > 0, a plan whose uncertainty exceeds it is not followed at speed: the

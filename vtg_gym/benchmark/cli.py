@@ -8,7 +8,7 @@ import os
 import sys
 import time
 
-from vtg_gym.benchmark.recording import RECORD_CHOICES, RecordConfig
+from vtg_gym.jobs.recording import RECORD_CHOICES, RecordConfig
 from vtg_gym.benchmark.tasks import TASK_ALIASES, TASKS, parse_tasks
 from vtg_gym.jobs.backend import add_backend_arguments, backend_from_args
 from vtg_gym.jobs.pool import interrupt_on_signals

@@ -26,7 +26,7 @@ from typing import Any
 
 from vtg_gym.agent import Agent, agent_spec, make_agent
 from vtg_gym.benchmark.metrics import aggregate, format_table
-from vtg_gym.benchmark.recording import EpisodeRecorder, RecordConfig
+from vtg_gym.jobs.recording import EpisodeRecorder, RecordConfig
 from vtg_gym.benchmark.tasks import TASKS, BenchmarkEpisode, task_episodes
 from vtg_gym.jobs.envs import EnvCache, require_traffic
 from vtg_gym.jobs.backend import LOCAL, Backend

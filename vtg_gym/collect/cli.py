@@ -13,6 +13,7 @@ from pathlib import Path
 from vtg_gym.collect.plan import CollectConfig
 from vtg_gym.jobs.backend import add_backend_arguments, backend_from_args
 from vtg_gym.jobs.pool import interrupt_on_signals
+from vtg_gym.jobs.recording import RECORD_CHOICES, RecordConfig
 from vtg_gym.strict import positive_int
 
 DEFAULT_OUT = "data/vtg_driving"
@@ -103,6 +104,12 @@ def build_parser() -> argparse.ArgumentParser:
                         "longer braking (0: never; the episode ends where the agent fails)")
     p.add_argument("--takeover-hold", type=float, default=1.0, metavar="S",
                    help="DAgger: seconds back on the lane (within M/4 and 0.1 rad) before the agent drives again")
+    p.add_argument("--record", choices=RECORD_CHOICES, default="none",
+                   help="keep an MP4 of these episodes beside their .npz (episodes/ep_NNNNNN.mp4): front camera "
+                        "and chase view with the route, command, speed and perturbation drawn on (extra `video`; "
+                        "the data are the same)")
+    p.add_argument("--record-max", type=int, default=0, metavar="N",
+                   help="with --record: keep at most N videos, the first by episode id (0: no limit)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     return p
 
@@ -158,11 +165,16 @@ def main(argv: list[str] | None = None) -> int:
                 raise ValueError(f"cannot make agent {cfg.agent!r} with --agent-kwargs "
                                  f"{json.dumps(cfg.agent_kwargs)}: {type(e).__name__}: {e}") from e
         backend = backend_from_args(args)
+        record = RecordConfig(args.record, args.record_max)
+        if record.enabled:
+            from vtg_gym.render.video import mp4_codec
+
+            mp4_codec()
         if args.minari_id:
             from vtg_gym.dataset.minari_export import check_dataset_id
 
             check_dataset_id(args.minari_id, args.minari_dir, args.minari_overwrite)
-    except (ValueError, ImportError) as e:
+    except (ValueError, ImportError, RuntimeError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
     from vtg_gym.collect.run import CollectError, collect
@@ -178,7 +190,7 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     try:
         result = collect(out, cfg, workers=args.workers, resume=args.resume, progress=not args.quiet,
-                         backend=backend)
+                         backend=backend, record=record)
     except CollectError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2

@@ -15,15 +15,16 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, Callable
 
 import numpy as np
 
 from vtg_gym.agent import Agent, make_agent
 from vtg_gym.jobs.envs import EnvCache
 from vtg_gym.collect.plan import CollectConfig, EpisodeSpec
-from vtg_gym.dataset.store import write_episode
+from vtg_gym.dataset.store import episode_path, write_episode
 from vtg_gym.collision import CollisionClass
+from vtg_gym.jobs.recording import EpisodeRecorder, RecordConfig
 
 _COLLISION_CODE = {c.label: int(c) for c in CollisionClass}
 
@@ -67,17 +68,21 @@ class Takeover:
 
 
 def drive(env, agent: Agent, seed: int, record_images: bool = True, weather: str | None = None,
-          labeller: Agent | None = None, takeover: Takeover = Takeover()
+          labeller: Agent | None = None, takeover: Takeover = Takeover(),
+          on_frame: Callable[[Any, Any, dict[str, Any]], None] | None = None,
           ) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray], dict[str, Any]]:
     """Run one episode from ``env.reset(seed=seed)`` (in ``weather`` if given); return (steps, final
     observation, last info). ``labeller`` (default: ``agent`` itself) gives the labels; a labeller
-    with a ``plan()`` method (the expert) also gives the trajectory label ``expert_plan``."""
+    with a ``plan()`` method (the expert) also gives the trajectory label ``expert_plan``.
+    ``on_frame(env, obs, info)`` (a video recorder) sees the reset and every step; it only reads."""
     obs, info = env.reset(seed=seed, options={"weather": weather} if weather else None)
     agent.reset(env)
     if labeller is not None and labeller is not agent:
         labeller.reset(env)
     else:
         labeller = agent
+    if on_frame is not None:
+        on_frame(env, obs, info)
     planner = getattr(labeller, "plan", None)
     rows: dict[str, list] = {k: [] for k in ("image", "position", "yaw", "speed", "command", "action", "expert_action",
                                              "noise", "collision", "lane_offset", "heading_error",
@@ -96,6 +101,8 @@ def drive(env, agent: Agent, seed: int, record_images: bool = True, weather: str
             act, who = (label, 0) if taken else (mine, 1)
         rows["driver"].append(who)
         nobs, reward, terminated, truncated, ninfo = env.step(act)
+        if on_frame is not None:
+            on_frame(env, nobs, ninfo)
         if record_images:
             rows["image"].append(obs["image"])
         rows["position"].append(info["position"])
@@ -121,9 +128,15 @@ def drive(env, agent: Agent, seed: int, record_images: bool = True, weather: str
     return steps, final, info
 
 
-def record_episode(spec: EpisodeSpec, setup: tuple[str, CollectConfig], state: WorkerState | None):
-    """Pool job: record ``spec`` into the dataset at ``setup[0]``; return its summary and the worker state."""
-    out, cfg = setup
+def video_path(out: str | Path, episode_id: int) -> Path:
+    """Where ``--record`` puts an episode's video: beside its ``.npz``."""
+    return episode_path(out, episode_id).with_suffix(".mp4")
+
+
+def record_episode(spec: EpisodeSpec, setup: tuple[str, CollectConfig, RecordConfig], state: WorkerState | None):
+    """Pool job: record ``spec`` into the dataset at ``setup[0]`` (and its video, if ``setup[2]`` keeps
+    it); return its summary and the worker state."""
+    out, cfg, record = setup
     if state is None:
         state = WorkerState(EnvCache(), make_agent(cfg.agent, **cfg.agent_kwargs),
                             make_agent(cfg.labeller) if cfg.dagger else None)
@@ -131,10 +144,18 @@ def record_episode(spec: EpisodeSpec, setup: tuple[str, CollectConfig], state: W
     # The weather is chosen per reset, so one env serves every weather of a town/vehicle/traffic.
     env = state.envs.get(cfg.noise_config, town=spec.town, vehicle=spec.vehicle, traffic=spec.traffic,
                          camera={"height": h, "width": w}, route_length_m=tuple(cfg.route_length_m),
-                         camera_enabled=True)
+                         camera_enabled=True, **({"render_mode": "rgb_array"} if record.enabled else {}))
     t0 = time.perf_counter()
-    steps, final, info = drive(env, state.agent, spec.seed, weather=spec.weather, labeller=state.labeller,
-                               takeover=Takeover(cfg.takeover_offset_m, cfg.takeover_s))
+    recorder = EpisodeRecorder(video_path(out, spec.episode_id), env.metadata["render_fps"]) if record.enabled else None
+    on_frame = None if recorder is None else (lambda e, o, i: recorder.frame(e, o, i, state.agent))
+    try:
+        steps, final, info = drive(env, state.agent, spec.seed, weather=spec.weather, labeller=state.labeller,
+                                   takeover=Takeover(cfg.takeover_offset_m, cfg.takeover_s), on_frame=on_frame)
+    except BaseException:
+        if recorder is not None:
+            recorder.close(keep=False)
+        raise
+    video = recorder is not None and recorder.close(keep=record.keeps(info["outcome"])) is not None
     pos = steps["position"][:, :2]
     distance = float(np.linalg.norm(np.diff(np.concatenate([pos, final["position"][None, :2]]), axis=0), axis=1).sum())
     base = env.unwrapped
@@ -161,4 +182,5 @@ def record_episode(spec: EpisodeSpec, setup: tuple[str, CollectConfig], state: W
     write_episode(out, spec.episode_id, steps, attrs, final=final)
     attrs["episode_id"] = spec.episode_id
     attrs["wall_s"] = time.perf_counter() - t0
+    attrs["video"] = video
     return attrs, state

@@ -10,6 +10,7 @@ from pathlib import Path
 from vtg_gym.collect.plan import CollectConfig
 from vtg_gym.jobs.backend import LOCAL, Backend
 from vtg_gym.jobs.pool import run_all
+from vtg_gym.jobs.recording import RecordConfig
 from vtg_gym.collect.summary import format_summary, summarize
 from vtg_gym.dataset.store import create, episode_ids, read_attrs, read_meta, remove_stale_temporaries
 from vtg_gym.progress import progress_bar
@@ -51,10 +52,24 @@ def _check_resume(out: Path, cfg: CollectConfig, resume: bool) -> None:
                            "Resume with the same options or choose another --out")
 
 
+def _report_videos(out: Path, record: RecordConfig) -> None:
+    """``--record-max``: keep the first ``max_videos`` videos by episode id; say how many there are."""
+    from vtg_gym.collect.episode import video_path
+
+    videos = [p for p in (video_path(out, i) for i in episode_ids(out)) if p.is_file()]
+    if record.max_videos:
+        for p in videos[record.max_videos:]:
+            p.unlink()
+        videos = videos[:record.max_videos]
+    print(f"videos ({record.mode}): {len(videos)} in {out / 'episodes'}")
+
+
 def collect(out: str | Path, cfg: CollectConfig, workers: int = 1, resume: bool = False,
-            progress: bool = True, backend: Backend = LOCAL) -> CollectResult:
-    """Record every episode of ``cfg`` that ``out`` lacks, with ``workers`` processes (on ``backend``). Ctrl-C (or SIGTERM
-    after ``interrupt_on_signals``) keeps the finished episodes, says how to go on and re-raises."""
+            progress: bool = True, backend: Backend = LOCAL, record: RecordConfig = RecordConfig()) -> CollectResult:
+    """Record every episode of ``cfg`` that ``out`` lacks, with ``workers`` processes (on ``backend``;
+    ``record``: which episodes keep an MP4 beside their ``.npz``; the data are the same either way).
+    Ctrl-C (or SIGTERM after ``interrupt_on_signals``) keeps the finished episodes, says how to go on
+    and re-raises."""
     out = Path(out)
     _check_resume(out, cfg, resume)
     create(out, {"collect": cfg.to_json(), "writer": "vtg_gym.collect"})
@@ -76,7 +91,9 @@ def collect(out: str | Path, cfg: CollectConfig, workers: int = 1, resume: bool 
         count["frames"] += int(attrs["steps"])
         return {"frames_s": f"{count['frames'] / (time.perf_counter() - t0):.0f}", "last": attrs["outcome"]}
 
-    interrupted = run_all(JOB, todo, (str(out), cfg), workers, finished, bar, backend)
+    interrupted = run_all(JOB, todo, (str(out), cfg, record), workers, finished, bar, backend)
+    if record.enabled:
+        _report_videos(out, record)
     ran, frames = count["ran"], count["frames"]
     wall = time.perf_counter() - t0
     total_ids = episode_ids(out)
