@@ -27,8 +27,9 @@ from pathlib import Path
 import numpy as np
 
 from experiments.paths import portable
+from vtg_gym.outcome import CRASHES, Outcome
 
-FAILURES = ("collision", "off_route")
+FAILURES = CRASHES  # the failures the safe-stop can prevent (not timeouts)
 
 
 def validation_sigma(checkpoint: str, data: list[str]) -> np.ndarray:
@@ -84,7 +85,7 @@ def capture(eps: dict[str, dict], threshold: float, window_s: float) -> dict:
         end = float(e["time_s"])
         recent = t >= end - window_s
         flagged.append(bool(np.any(np.nan_to_num(s[recent]) > threshold)))
-    ok = [e for e in eps.values() if e["outcome"] == "success"]
+    ok = [e for e in eps.values() if e["outcome"] == Outcome.SUCCESS]
     alarms, km = 0, 0.0
     for e in ok:
         t = np.asarray(e["trace"]["time_s"], float)
@@ -93,26 +94,26 @@ def capture(eps: dict[str, dict], threshold: float, window_s: float) -> dict:
         km += float(e["trace"]["route_progress_m"][-1]) / 1000.0
     by_kind: dict[str, list[int]] = {}
     for e, f in zip(failed, flagged):
-        kind = e["collision"] if e["outcome"] == "collision" else e["outcome"]
+        kind = e["collision"] if e["outcome"] == Outcome.COLLISION else e["outcome"]
         by_kind.setdefault(kind, [0, 0])
         by_kind[kind][0] += int(f)
         by_kind[kind][1] += 1
     return {"episodes": len(eps), "failures": len(failed), "flagged": int(sum(flagged)),
             "flagged_share": float(np.mean(flagged)) if failed else float("nan"),
             "by_kind": {k: {"flagged": a, "failures": b} for k, (a, b) in sorted(by_kind.items())},
-            "timeouts": sum(1 for e in eps.values() if e["outcome"] == "timeout"),
+            "timeouts": sum(1 for e in eps.values() if e["outcome"] == Outcome.TIMEOUT),
             "successes": len(ok), "success_km": km, "false_alarms": alarms,
             "false_alarms_per_km": alarms / km if km > 0 else float("nan")}
 
 
 def safe_stop_effect(base: dict[str, dict], stop: dict[str, dict]) -> dict:
     common = sorted(set(base) & set(stop))
-    prevented = [k for k in common if base[k]["outcome"] in FAILURES and stop[k]["outcome"] == "success"]
-    new_timeouts = [k for k in common if base[k]["outcome"] != "timeout" and stop[k]["outcome"] == "timeout"]
-    lost = [k for k in common if base[k]["outcome"] == "success" and stop[k]["outcome"] != "success"]
+    prevented = [k for k in common if base[k]["outcome"] in FAILURES and stop[k]["outcome"] == Outcome.SUCCESS]
+    new_timeouts = [k for k in common if base[k]["outcome"] != Outcome.TIMEOUT and stop[k]["outcome"] == Outcome.TIMEOUT]
+    lost = [k for k in common if base[k]["outcome"] == Outcome.SUCCESS and stop[k]["outcome"] != Outcome.SUCCESS]
     return {"episodes": len(common),
-            "success_without": sum(base[k]["outcome"] == "success" for k in common),
-            "success_with": sum(stop[k]["outcome"] == "success" for k in common),
+            "success_without": sum(base[k]["outcome"] == Outcome.SUCCESS for k in common),
+            "success_with": sum(stop[k]["outcome"] == Outcome.SUCCESS for k in common),
             "failures_without": sum(base[k]["outcome"] in FAILURES for k in common),
             "failures_with": sum(stop[k]["outcome"] in FAILURES for k in common),
             "failures_prevented": len(prevented), "new_timeouts": len(new_timeouts),

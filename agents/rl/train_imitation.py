@@ -38,6 +38,7 @@ import numpy as np
 from agents.dataclass_cli import as_dict, parse
 from agents.rl.envs import TaskEnv
 from vtg_gym.benchmark.tasks import TASKS
+from vtg_gym.outcome import Outcome
 
 #: The env options of the learned policy (what the benchmark builds for it; no privileged info).
 POLICY_ENV_OPTIONS = {"observation": "state"}
@@ -156,7 +157,7 @@ def train_bc(cfg: ILConfig, out: Path) -> dict:
         trainer.train(n_epochs=cfg.epochs, progress_bar=False, log_interval=10**9)
         trainer.policy.save(str(out / "policy.pt"))
         return {"expert_labels": labels, "episodes": len(trajs),
-                "successes": sum(t.infos is not None and t.infos[-1].get("outcome") == "success" for t in trajs)}
+                "successes": sum(t.infos is not None and t.infos[-1].get("outcome") == Outcome.SUCCESS for t in trajs)}
     finally:
         venv.close()
 

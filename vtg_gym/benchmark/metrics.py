@@ -6,6 +6,7 @@ import math
 from typing import Any
 
 from vtg_gym.benchmark.tasks import GROUPS, TASKS
+from vtg_gym.outcome import Outcome
 
 COLLISION_KINDS = ("static", "vehicle", "pedestrian")
 
@@ -24,7 +25,7 @@ def wilson_interval(successes: int, n: int, z: float = 1.959964) -> tuple[float,
 def aggregate(rows: list[dict[str, Any]]) -> dict[str, Any]:
     """``{"success_rate", "episodes", "ci95", "route_completion", "collisions", "timeouts", ...}`` of one task."""
     n = len(rows)
-    wins = sum(1 for r in rows if r["outcome"] == "success")
+    wins = sum(1 for r in rows if r["outcome"] == Outcome.SUCCESS)
     lo, hi = wilson_interval(wins, n)
     return {
         "success_rate": wins / n if n else 0.0,
@@ -32,10 +33,10 @@ def aggregate(rows: list[dict[str, Any]]) -> dict[str, Any]:
         "successes": wins,
         "ci95": [lo, hi],
         "route_completion": sum(float(r["route_completion"]) for r in rows) / n if n else 0.0,
-        "collisions": {k: sum(1 for r in rows if r["outcome"] == "collision" and r["collision"] == k)
+        "collisions": {k: sum(1 for r in rows if r["outcome"] == Outcome.COLLISION and r["collision"] == k)
                        for k in COLLISION_KINDS},
-        "timeouts": sum(1 for r in rows if r["outcome"] == "timeout"),
-        "off_route": sum(1 for r in rows if r["outcome"] == "off_route"),
+        "timeouts": sum(1 for r in rows if r["outcome"] == Outcome.TIMEOUT),
+        "off_route": sum(1 for r in rows if r["outcome"] == Outcome.OFF_ROUTE),
         "mean_time_s": sum(float(r["time_s"]) for r in rows) / n if n else 0.0,
     }
 

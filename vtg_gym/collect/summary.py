@@ -5,6 +5,8 @@ from __future__ import annotations
 from collections import defaultdict
 from typing import Any
 
+from vtg_gym.outcome import Outcome
+
 
 def summarize(attrs: list[dict[str, Any]]) -> dict[str, dict[str, float]]:
     """Totals per weather and overall (key ``"all"``) from episode attributes."""
@@ -16,7 +18,7 @@ def summarize(attrs: list[dict[str, Any]]) -> dict[str, dict[str, float]]:
             r["frames"] += int(a["steps"])
             r["km"] += float(a["distance_m"]) / 1000.0
             r["hours"] += float(a["duration_s"]) / 3600.0
-            r["successes"] += int(a["outcome"] == "success")
+            r["successes"] += int(a["outcome"] == Outcome.SUCCESS)
     return dict(rows)
 
 

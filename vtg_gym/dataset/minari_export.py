@@ -51,6 +51,7 @@ import numpy as np
 from gymnasium import spaces
 
 from vtg_gym.dataset.store import Dataset, DatasetError, Episode, load
+from vtg_gym.outcome import Outcome
 
 INFO_FIELDS = ("expert_action", "noise", "collision", "lane_offset", "heading_error", "route_completion", "time")
 
@@ -96,7 +97,7 @@ def episode_buffer(ep: Episode, index: int):
     outcome = ep.attrs.get("outcome")
     term = np.zeros(n, bool)
     trunc = np.zeros(n, bool)
-    if outcome == "timeout":
+    if outcome == Outcome.TIMEOUT:
         trunc[-1] = True
     else:
         term[-1] = True

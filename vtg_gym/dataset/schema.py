@@ -13,6 +13,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from vtg_gym.outcome import OUTCOMES  # noqa: F401  (re-exported: the attrs' outcome values)
+
 
 @dataclass(frozen=True)
 class Field:
@@ -86,7 +88,6 @@ EPISODE_ATTRS: dict[str, str] = {
 #: as ``final/<name>`` when the writer has it; same dtypes and units as the per-step fields.
 FINAL_FIELDS = ("image", "position", "yaw", "speed", "command", "odometry")
 
-OUTCOMES = ("success", "collision", "timeout", "off_route")
 
 
 def field_spec(name: str) -> Field:

@@ -84,6 +84,7 @@ from vtg_gym.strict import choice, config_or_options
 from vtg_gym.weather.presets import WEATHERS, get_weather
 from vtg_gym.collision import CollisionClass
 from vtg_gym.world.world import World
+from vtg_gym.outcome import Outcome
 
 @dataclass(frozen=True)
 class PrivilegedState:
@@ -187,15 +188,15 @@ class DriveEnv(gym.Env):
         to_goal = float(np.linalg.norm(state.position[:2] - self.route.goal))
         outcome = None
         if contact.kind != CollisionClass.NONE:
-            outcome = "collision"
+            outcome = Outcome.COLLISION.value
         elif to_goal <= cfg.goal_tolerance_m and proj.s >= self.route.length - 2 * cfg.goal_tolerance_m:
-            outcome = "success"
+            outcome = Outcome.SUCCESS.value
         elif cfg.off_route_m > 0 and abs(proj.lateral) > cfg.off_route_m:
-            outcome = "off_route"
+            outcome = Outcome.OFF_ROUTE.value
         terminated = outcome is not None
         truncated = not terminated and self._t >= self.time_limit_s - 1e-9
         if truncated:
-            outcome = "timeout"
+            outcome = Outcome.TIMEOUT.value
         reward = step_reward(cfg.reward, progress, proj.lateral, proj.heading_error, state.speed,
                              cfg.target_speed_m_s, outcome)
         obs = self._observe(state, proj)

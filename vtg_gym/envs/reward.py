@@ -14,6 +14,7 @@ at the target speed earns about ``progress_per_m * target_speed * dt`` per step 
 from __future__ import annotations
 
 from vtg_gym.envs.config import RewardConfig
+from vtg_gym.outcome import Outcome
 
 
 def step_reward(cfg: RewardConfig, progress_m: float, lane_offset_m: float, heading_error_rad: float,
@@ -22,10 +23,10 @@ def step_reward(cfg: RewardConfig, progress_m: float, lane_offset_m: float, head
          - cfg.lane_offset_per_m * abs(lane_offset_m)
          - cfg.heading_per_rad * abs(heading_error_rad)
          - cfg.overspeed_per_m_s * max(0.0, speed_m_s - target_speed_m_s))
-    if outcome == "collision":
+    if outcome == Outcome.COLLISION:
         r -= cfg.collision
-    elif outcome == "off_route":
+    elif outcome == Outcome.OFF_ROUTE:
         r -= cfg.off_route
-    elif outcome == "success":
+    elif outcome == Outcome.SUCCESS:
         r += cfg.goal
     return float(r)

@@ -13,6 +13,8 @@ from typing import Any
 
 import numpy as np
 
+from vtg_gym.outcome import Outcome
+
 RECORD_CHOICES = ("none", "failures", "all")
 ROUTE_AHEAD_M = 40.0  #: how much of the route ahead is drawn [m]
 
@@ -36,7 +38,7 @@ class RecordConfig:
         return self.mode != "none"
 
     def keeps(self, outcome: str) -> bool:
-        return self.mode == "all" or (self.mode == "failures" and outcome != "success")
+        return self.mode == "all" or (self.mode == "failures" and outcome != Outcome.SUCCESS)
 
 
 class EpisodeRecorder:

@@ -20,6 +20,7 @@ from pathlib import Path
 from vtg_gym.benchmark.paper import grid_markdown
 from vtg_gym.report import figures
 from vtg_gym.report.runs import Run, load_runs
+from vtg_gym.outcome import Outcome
 
 STYLE = """body{font-family:sans-serif;margin:2em;max-width:1100px}table{border-collapse:collapse;font-size:13px}
 td,th{border:1px solid #ccc;padding:3px 7px;text-align:right}th{background:#f3f3f3}td:first-child{text-align:left}
@@ -44,7 +45,7 @@ def episode_rows(runs: list[Run], out: Path) -> list[list[str]]:
             if e.get("video"):
                 video = os.path.relpath(run.path / e["video"], out)
             rows.append([run.label, e["task"], str(e["index"]), e["weather"], figures.failure_class(e)
-                         if e["outcome"] != "success" else "success", f"{100 * e['route_completion']:.1f}",
+                         if e["outcome"] != Outcome.SUCCESS else Outcome.SUCCESS.value, f"{100 * e['route_completion']:.1f}",
                          f"{e['time_s']:.1f}", video])
     return rows
 
@@ -76,7 +77,7 @@ def write_report(runs: list[Run], out: str | Path) -> Path:
     body.append("<h2>Episodes</h2><table><tr>" + "".join(f"<th>{h}</th>" for h in head) + "</tr>")
     for r in rows:
         cells = [html.escape(c) for c in r[:-1]]
-        cls = "" if r[4] == "success" else " class='fail'"
+        cls = "" if r[4] == Outcome.SUCCESS else " class='fail'"
         link = f"<a href='{html.escape(r[-1])}'>mp4</a>" if r[-1] else ""
         body.append(f"<tr{cls}>" + "".join(f"<td>{c}</td>" for c in cells) + f"<td>{link}</td></tr>")
     body.append("</table>")

@@ -9,6 +9,7 @@ import numpy as np
 
 from vtg_gym.benchmark.paper import COLUMNS, column_title
 from vtg_gym.report.runs import Run
+from vtg_gym.outcome import Outcome
 
 #: Marker colour of each failure class on the maps.
 FAILURE_COLORS = {"static": "#e07b00", "vehicle": "#d62728", "pedestrian": "#9467bd", "timeout": "#1f77b4",
@@ -29,7 +30,7 @@ def _plt():
 
 def failure_class(episode: dict) -> str:
     """``static``, ``vehicle`` or ``pedestrian`` for a collision, else the outcome (timeout, off_route)."""
-    return episode["collision"] if episode["outcome"] == "collision" else episode["outcome"]
+    return episode["collision"] if episode["outcome"] == Outcome.COLLISION else episode["outcome"]
 
 
 def success_bars(runs: list[Run], key: str, out: Path) -> Path:

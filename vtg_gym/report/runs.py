@@ -8,6 +8,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from vtg_gym.outcome import Outcome
+
 
 @dataclass
 class Run:
@@ -19,7 +21,7 @@ class Run:
 
     @property
     def failures(self) -> list[dict[str, Any]]:
-        return [e for e in self.episodes if e["outcome"] != "success"]
+        return [e for e in self.episodes if e["outcome"] != Outcome.SUCCESS]
 
 
 def load_run(path: str | Path) -> Run:
