@@ -296,3 +296,45 @@ def test_cosine_learning_rate_falls_from_lr_to_its_floor_over_the_epochs():
     run_training(_cfg(out, lr=1e-3, lr_schedule="cosine", lr_min_ratio=0.1), tiny_config("vtgnet"), log=lambda *_: None)
     lrs = [float(r["lr"]) for r in _rows(out / "log.csv")]  # the rate of each epoch's last step
     assert 1e-4 < lrs[1] < lrs[0] < 1e-3 and lrs[1] < 2e-4
+
+
+def test_device_options_resolve_here_and_fail_clearly():
+    from agents.train.device import resolve_device
+
+    assert resolve_device("cpu").type == "cpu"
+    assert resolve_device("auto").type == ("cuda" if torch.cuda.is_available() else "cpu")
+    with pytest.raises(ValueError, match=r"valid choices are \['auto', 'cpu', 'cuda'\]"):
+        TrainConfig(model="vtgnet", data="d", out="o", device="tpu")
+    if not torch.cuda.is_available():
+        with pytest.raises(ValueError, match="sees no CUDA GPU"):
+            resolve_device("cuda")
+        with pytest.raises(ValueError, match="--amp is mixed precision on CUDA"):
+            run_training(_cfg(scratch_dir("amp_cpu"), amp=True, epochs=1), tiny_config("vtgnet"), log=lambda *_: None)
+    # --device auto on this machine trains exactly as the default
+    a = run_training(_cfg(scratch_dir("dev_default"), epochs=1), tiny_config("vtgnet"), log=lambda *_: None)
+    b = run_training(_cfg(scratch_dir("dev_auto"), epochs=1, device="auto"), tiny_config("vtgnet"), log=lambda *_: None)
+    if not torch.cuda.is_available():
+        sa, sb = (read_checkpoint(r.out / "last.pt")["state_dict"] for r in (a, b))
+        assert all(torch.equal(v, sb[k]) for k, v in sa.items())
+
+
+@pytest.mark.skipif(not torch.cuda.is_available(), reason="needs a CUDA GPU")
+@pytest.mark.parametrize("model", ["vtgnet", "cilrs", "frame_planner"])
+def test_the_loss_on_cuda_matches_the_cpu(model):
+    from agents.train.device import to_device
+    from agents.train.tasks import TRAINING_TASKS
+
+    cfg = TrainConfig(model=model, data=fixture_dataset(), out="o", batch_size=8, clip_len=4, progress=False,
+                      fast_cpu="off", history_dropout=0.0)
+    spec = registry.get(model)
+    torch.manual_seed(0)
+    net = spec.make(tiny_config(model))
+    data = OfflineData(cfg.data, (H, W), cfg.split, cfg.seed, frame_splits=("train", "val"))
+    task = TRAINING_TASKS[spec.task](cfg, spec.samples)
+    task.fit_normalizers(net, data)
+    net.eval()
+    batch = task.batch(data, task.plan(data, "train", 0)[0])
+    with torch.no_grad():
+        on_cpu = float(task.loss(net, batch))
+        on_gpu = float(task.loss(net.to("cuda"), to_device(batch, torch.device("cuda"))))
+    assert on_gpu == pytest.approx(on_cpu, rel=1e-3, abs=1e-4)

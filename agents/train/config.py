@@ -100,6 +100,12 @@ class TrainConfig:
     """cilrs only: steps within this many seconds after a perturbation are recovery, left out [s]."""
     threads: int = 0
     """torch CPU threads (0: torch's default)."""
+    device: Literal["auto", "cpu", "cuda"] = "cpu"
+    """Where the model trains: cpu, cuda, or auto (CUDA when torch sees a GPU). Batches are built on
+    the CPU and moved per step; checkpoints are written on the CPU either way (agents/train/device.py)."""
+    amp: bool = False
+    """Mixed precision on CUDA: the forward pass under bfloat16 autocast (needs --device cuda or auto on
+    a GPU; on the CPU see --fast-cpu)."""
     checkpoint_every_s: float = 300.0
     """Also write last.pt mid-epoch every this many seconds, so an interruption loses little [s]."""
     keep_epochs: bool = False
@@ -126,6 +132,10 @@ class TrainConfig:
     def __post_init__(self) -> None:
         if isinstance(self.fast_cpu, bool):
             self.fast_cpu = "on" if self.fast_cpu else "off"
+        from agents.train.device import DEVICES
+
+        if self.device not in DEVICES:
+            raise ValueError(f"unknown --device {self.device!r}; valid choices are {list(DEVICES)}")
         if self.fast_cpu not in ("auto", "on", "off"):
             raise ValueError(f"--fast-cpu must be auto, on or off, got {self.fast_cpu!r}")
         if isinstance(self.data, str):

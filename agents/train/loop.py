@@ -27,6 +27,7 @@ from agents.dataclass_cli import as_dict, from_dict
 from agents.nn.frame_encoder import FrameEncoder
 from agents.train.checkpoint import CheckpointError, model_from_checkpoint, read_checkpoint, save_checkpoint
 from agents.train.config import TrainConfig
+from agents.train.device import autocast, resolve_device, to_device
 from agents.train.csv_log import CsvLog
 from agents.train.tasks import TRAINING_TASKS
 from vtg_gym.progress import progress_bar
@@ -37,7 +38,7 @@ STEP_FIELDS = ["step", "epoch", "loss", "samples_per_s", "elapsed_s"]
 STEP_LOG_EVERY = 10
 #: Options a resumed run may change; every other option comes from the checkpoint.
 RESUME_OVERRIDES = ("data", "epochs", "max_steps", "patience", "threads", "checkpoint_every_s", "keep_epochs",
-                    "progress", "resume")
+                    "progress", "resume", "device", "amp")
 
 
 @dataclass
@@ -82,14 +83,17 @@ def _signals_deferred():
         signal.pthread_sigmask(signal.SIG_SETMASK, old)
 
 
-def evaluate_loss(task: Any, model: torch.nn.Module, data: OfflineData, split: str) -> float:
+def evaluate_loss(task: Any, model: torch.nn.Module, data: OfflineData, split: str,
+                  device: torch.device = torch.device("cpu"), amp: bool = False) -> float:
     """Sample-weighted mean loss over ``split`` in eval mode (nan if the split has no samples)."""
     model.eval()
     total, n = 0.0, 0
     with torch.no_grad():
         for item in task.plan(data, split, None):
-            batch = task.batch(data, item)
-            total += float(task.loss(model, batch)) * len(batch)
+            batch = to_device(task.batch(data, item), device)
+            with autocast(device, amp):
+                loss = task.loss(model, batch)
+            total += float(loss) * len(batch)
             n += len(batch)
     return total / n if n else math.nan
 
@@ -147,10 +151,16 @@ def run_training(cfg: TrainConfig, model_cfg: Any | None = None, log: Callable[[
     log(task.describe(data))
     if doc is None:
         task.fit_normalizers(model, data)
+    device = resolve_device(cfg.device)
+    if cfg.amp and device.type != "cuda":
+        raise ValueError(f"--amp is mixed precision on CUDA; this run is on {device} (see --fast-cpu for the CPU)")
     for enc in (m for m in model.modules() if isinstance(m, FrameEncoder)):
-        enc.set_fast_cpu(cfg.use_fast_cpu)
+        enc.set_fast_cpu(cfg.use_fast_cpu and device.type == "cpu")
     if hasattr(task, "prepare"):
-        task.prepare(model, data, log)
+        task.prepare(model, data, log)  # on the CPU: the frozen-trunk cache is built once, then kept on disk
+    model.to(device)
+    if device.type != "cpu":
+        log(f"training on {device}{' with bfloat16 autocast' if cfg.amp else ''}")
     optimizer = torch.optim.Adam(model.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay, fused=True)
     if state["optimizer"] is not None:
         optimizer.load_state_dict(state["optimizer"])
@@ -196,11 +206,12 @@ def run_training(cfg: TrainConfig, model_cfg: Any | None = None, log: Callable[[
                                desc=f"{spec.name} epoch {epoch + 1}/{cfg.epochs}", unit="batch", leave=False)
             hit_max = False
             for i in range(state["batch_in_epoch"], len(plan)):
-                batch = task.batch(data, plan[i])
+                batch = to_device(task.batch(data, plan[i]), device)
                 lr = cfg.lr_at(epoch + i / len(plan))
                 for group in optimizer.param_groups:
                     group["lr"] = lr
-                loss = task.loss(model, batch)
+                with autocast(device, cfg.amp):
+                    loss = task.loss(model, batch)
                 optimizer.zero_grad(set_to_none=True)
                 loss.backward()
                 value = float(loss.detach())
@@ -234,7 +245,7 @@ def run_training(cfg: TrainConfig, model_cfg: Any | None = None, log: Callable[[
             bar.close()
             epoch_s = time.perf_counter() - epoch_start
             train_loss = state["epoch_loss_sum"] / max(state["epoch_samples"], 1)
-            val_loss = evaluate_loss(task, model, data, "val")
+            val_loss = evaluate_loss(task, model, data, "val", device, cfg.amp)
             score = val_loss if math.isfinite(val_loss) else train_loss
             partial = state["batch_in_epoch"] < len(plan)  # stopped by --max-steps within the epoch
             progress = epoch + state["batch_in_epoch"] / len(plan)

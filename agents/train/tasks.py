@@ -99,7 +99,7 @@ def straight_history(motions: torch.Tensor, rows: torch.Tensor) -> torch.Tensor:
         return motions
     out = motions.clone()
     v = motions[rows, -1, 2:3]                                               # [R,1]
-    t = torch.tensor(PAST_OFFSETS, dtype=motions.dtype) / CONTROL_HZ          # [12], <= 0
+    t = torch.tensor(PAST_OFFSETS, dtype=motions.dtype, device=motions.device) / CONTROL_HZ  # [12], <= 0
     out[rows, :, 0] = 0.0
     out[rows, :, 1] = v * t
     out[rows, :, 2] = v
@@ -188,7 +188,8 @@ class TrajectoryTask:
     def forward(self, model: nn.Module, batch):
         motions = batch.motions
         if model.training and self.cfg.history_dropout > 0:
-            motions = straight_history(motions, torch.rand(len(batch)) < self.cfg.history_dropout)
+            rows = torch.rand(len(batch)) < self.cfg.history_dropout  # drawn on the CPU: the same on every device
+            motions = straight_history(motions, rows.to(motions.device))
         if batch.pooled:
             return model.forward_pooled(batch.frames, batch.frame_index, motions, batch.command)
         if self.cfg.shared_frames:
