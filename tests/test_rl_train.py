@@ -148,3 +148,36 @@ def test_reward_weights_shape_the_training_env_only():
         env.close()
     assert sum(rewards["default"]) > 0.5  # metres of progress
     assert rewards["off"] == [0.0] * 30
+
+
+def test_critic_warmup_holds_the_actor_and_trains_the_value_function(tmp_path, capsys):
+    import gymnasium as gym
+    import torch
+    from stable_baselines3.common.policies import ActorCriticPolicy
+
+    import vtg_gym  # noqa: F401
+    from agents.rl.train_sb3 import actor_parameters
+    from vtg_gym.wrappers.steer_accel import SteerAccel
+
+    env = SteerAccel(gym.make("vtg_gym/Drive-v0", observation="state"))
+    source = ActorCriticPolicy(env.observation_space, env.action_space, lambda _: 1e-3, net_arch=[16, 16])
+    source.save(str(tmp_path / "bc.pt"))
+    env.close()
+    kwargs = json.dumps({"n_steps": 32, "batch_size": 32, "n_epochs": 2, "policy_kwargs": {"net_arch": [16, 16]}})
+    args = ["--n-envs", "1", "--action", "accel", "--init-from", str(tmp_path / "bc.pt"), "--algo-kwargs", kwargs]
+    train(RLConfig(**{"out": str(tmp_path / "warm"), "timesteps": 64, "n_envs": 1, "action": "accel",
+                      "init_from": str(tmp_path / "bc.pt"), "algo_kwargs": kwargs, "critic_warmup": 64}),
+          progress=False)
+    warm = SB3Agent(str(tmp_path / "warm" / "model.zip")).policy.state_dict()
+    src = source.state_dict()
+    actor = {n for n, p in source.named_parameters() if any(p is q for q in actor_parameters(source))}
+    assert actor and "value_net.weight" not in actor and "log_std" in actor
+    for name in actor:  # held through both updates
+        torch.testing.assert_close(warm[name], src[name])
+    assert not torch.equal(warm["value_net.weight"], src["value_net.weight"])  # the critic learned
+    main(["--out", str(tmp_path / "after"), "--timesteps", "96", "--critic-warmup", "32"] + args)
+    assert "critic warm-up over at 64 steps" in capsys.readouterr().out
+    after = SB3Agent(str(tmp_path / "after" / "model.zip")).policy.state_dict()
+    assert not torch.equal(after["action_net.weight"], src["action_net.weight"])  # then the actor trains
+    with pytest.raises(ValueError, match="ppo, a2c"):
+        RLConfig(out="x", algo="sac", critic_warmup=10)

@@ -62,6 +62,10 @@ class RLConfig:
     init_from: str = ""
     """Start from the weights of this saved model (an SB3 zip, e.g. a run on an easier task) or
     SB3/imitation policy file (e.g. BC's policy.pt, for BC -> PPO); its network must match --algo-kwargs'."""
+    critic_warmup: int = 0
+    """For the first this many env steps only the value function trains: the actor's weights and
+    log-std are held (PPO/A2C). With --init-from a BC or DAgger policy, the critic starts from nothing,
+    and updates that follow its advantages would first undo the pretrained policy [env steps]."""
     device: str = "cpu"
     """torch device of the policy."""
     threads: int = 1
@@ -86,6 +90,10 @@ class RLConfig:
             raise ValueError("--init-from starts a new run; --resume continues one: pass one of them")
         if self.threads < 0:
             raise ValueError(f"--threads must be >= 0, got {self.threads}")
+        if self.critic_warmup < 0:
+            raise ValueError(f"--critic-warmup must be >= 0, got {self.critic_warmup}")
+        if self.critic_warmup and self.algo not in ("ppo", "a2c"):
+            raise ValueError(f"--critic-warmup holds an actor-critic policy's actor (ppo, a2c), not {self.algo}'s")
         for name in ("timesteps", "n_envs", "checkpoint_every"):
             if getattr(self, name) < 1:
                 raise ValueError(f"--{name.replace('_', '-')} must be >= 1, got {getattr(self, name)}")
@@ -147,6 +155,16 @@ def init_weights(model: Any, path: Path) -> None:
                          "pass the same net_arch in --algo-kwargs' policy_kwargs") from e
 
 
+def actor_parameters(policy: Any) -> list[Any]:
+    """The parameters of an SB3 ``ActorCriticPolicy`` that act (its actor network, action head and
+    log-std), not the value function's; a shared feature extractor counts as the actor's."""
+    critic = {id(p) for p in policy.value_net.parameters()}
+    critic |= {id(p) for p in policy.mlp_extractor.value_net.parameters()}
+    if getattr(policy, "vf_features_extractor", None) is not None and not policy.share_features_extractor:
+        critic |= {id(p) for p in policy.vf_features_extractor.parameters()}
+    return [p for p in policy.parameters() if id(p) not in critic]
+
+
 def _atomic_save(model: Any, path: Path, cfg: RLConfig) -> None:
     tmp = path.with_name(f".{path.stem}.tmp.zip")
     written = save_model(model, tmp, cfg.env_options())
@@ -191,10 +209,26 @@ def train(cfg: RLConfig, progress: bool = True) -> Path:
                 self.next += cfg.checkpoint_every
             return True
 
+    class CriticWarmup(BaseCallback):
+        """Holds the actor (``--critic-warmup``) for the updates of the first ``critic_warmup`` steps."""
+
+        def _on_step(self) -> bool:
+            return True
+
+        def _on_rollout_end(self) -> None:  # before the update of this rollout
+            hold = self.model.num_timesteps <= cfg.critic_warmup
+            for p in actor_parameters(self.model.policy):
+                p.requires_grad_(not hold)
+            if not hold and not getattr(self, "said", False):
+                self.said = True
+                if cfg.critic_warmup:
+                    print(f"critic warm-up over at {self.model.num_timesteps} steps: the actor trains too")
+
     left = cfg.timesteps - model.num_timesteps
     try:
         if left > 0:
-            model.learn(left, callback=Checkpoint(), reset_num_timesteps=False, progress_bar=False,
+            callbacks = [Checkpoint()] + ([CriticWarmup()] if cfg.critic_warmup else [])
+            model.learn(left, callback=callbacks, reset_num_timesteps=False, progress_bar=False,
                         tb_log_name=cfg.algo)
     except KeyboardInterrupt:
         _atomic_save(model, last, cfg)
