@@ -107,6 +107,7 @@ def test_learned_agents_drive_the_env(checkpoints, agent, model):
                 break
         if agent == "vtgnet":
             assert drv.last_plan.shape == (22, 3) and drv.last_uncertainty > 0
+            assert drv.last_attention.shape == (12,) and abs(drv.last_attention.sum() - 1) < 1e-5  # a softmax
     finally:
         env.close()
 

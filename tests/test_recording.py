@@ -155,3 +155,20 @@ def test_collector_records_videos_beside_the_episodes_and_the_data_stay_the_same
     assert frames == len(rec[0]) + 1  # the reset, then every step
     assert size == (480 + 320, 240)  # the 24x48 camera scaled to the chase view's 240 px, beside it
     assert len(load(tmp_path / "rec")) == 2  # the videos are not episodes
+
+
+def test_an_agents_attention_is_drawn_as_a_strip_brightest_where_it_attends():
+    from vtg_gym.render.overlay import PLAN_RGB, draw_attention
+
+    image = np.full((240, 320, 3), 100, np.uint8)
+    weights = np.full(12, 0.02)
+    weights[-1] = 0.78  # the current frame
+    draw_attention(image, weights)
+    cell, top, left = 12, 240 - 12 - 4, 4
+    level = [image[top + cell // 2, left + k * cell + cell // 2].astype(float) for k in range(12)]
+    np.testing.assert_allclose(level[-1], PLAN_RGB, atol=1)  # the largest weight: full colour
+    assert all(np.all(v < 0.25 * np.asarray(PLAN_RGB) + 2) for v in level[:-1])  # the others dim
+    assert image[10, 300].tolist() == [100, 100, 100]  # the rest of the frame untouched
+    before = image.copy()
+    draw_attention(image, np.full(12, np.nan))  # nothing to show: nothing drawn
+    np.testing.assert_array_equal(image, before)

@@ -31,8 +31,9 @@ from agents.train.checkpoint import load_model
 class TrajectoryAgent:
     """Drive by tracking a trajectory model's plan. ``last_plan`` (22 x (x right, y forward [m], v
     [m/s]) from the vehicle's centre), ``last_plan_sigma_m`` (each point's predicted standard
-    deviation [m], or None) and ``last_uncertainty`` (their mean, or None) describe the latest step;
-    a recorded video draws the plan and its band (``vtg_gym.jobs.recording``).
+    deviation [m], or None), ``last_attention`` (the model's weights over its 12 past steps, or None)
+    and ``last_uncertainty`` (their mean sigma, or None) describe the latest step; a recorded video
+    draws the plan, its band and the attention (``vtg_gym.jobs.recording``).
 
     checkpoint: a trajectory model ('' = the released VTGNet). threads: torch threads.
     safe_stop_sigma_m: when > 0, a plan whose uncertainty exceeds it is not followed at speed: the
@@ -64,6 +65,7 @@ class TrajectoryAgent:
         self.tracker: TrajectoryTracker | None = None
         self.last_plan: np.ndarray | None = None
         self.last_plan_sigma_m: np.ndarray | None = None
+        self.last_attention: np.ndarray | None = None
         self.last_uncertainty: float | None = None
 
     def reset(self, env: Any) -> None:
@@ -80,6 +82,8 @@ class TrajectoryAgent:
         out = self.planner.step(obs["image"], x, y, yaw, speed, int(obs["command"]))
         plan = out.trajectory[0].double().numpy()
         self.last_plan = plan
+        if out.attention is not None:
+            self.last_attention = out.attention[0].double().numpy()  # over the 12 past steps, for videos
         if out.log_var is not None:
             sigma = torch.exp(0.5 * out.log_var[0, :, :2]).double()
             self.last_plan_sigma_m = sigma.mean(dim=1).numpy()  # per point, for the video overlay

@@ -2,7 +2,8 @@
 it) beside the chase view, with the overlays of ``vtg_gym.render.overlay``, one MP4 per episode next
 to its JSON (``episodes/<task>/ep_NNNN.mp4``). An agent that plans a trajectory has it drawn too: an
 agent with ``last_plan`` (K x (x right, y forward [m], ...) from the vehicle's centre at its latest
-``act``) and optionally ``last_plan_sigma_m`` (K,) gets its plan and a band of +-1 sigma. Recording reads the env and never acts on it: the same
+``act``) and optionally ``last_plan_sigma_m`` (K,) gets its plan and a band of +-1 sigma; one with ``last_attention`` (its
+weights over its past frames, VTGNet's 12) gets them as a strip of cells at the bottom left. Recording reads the env and never acts on it: the same
 seeds give the same outcomes with and without it (tested)."""
 
 from __future__ import annotations
@@ -97,6 +98,9 @@ class EpisodeRecorder:
         camera = obs.get("image") if isinstance(obs, dict) and base.config.camera_enabled else None
         image = overlay.compose(None if camera is None else np.asarray(camera), chase)
         overlay.draw_panel(image, overlay.panel_lines(info, base.config.target_speed_kmh))
+        attention = getattr(agent, "last_attention", None)
+        if attention is not None:
+            overlay.draw_attention(image, attention)
         return image
 
     def close(self, keep: bool) -> Path | None:

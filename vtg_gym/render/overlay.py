@@ -77,3 +77,26 @@ def compose(camera: np.ndarray | None, chase: np.ndarray) -> np.ndarray:
     w = max(2, 2 * round(camera.shape[1] * h / camera.shape[0] / 2))  # even: MP4 codecs need even sizes
     scaled = require_cv2().resize(np.ascontiguousarray(camera), (w, h), interpolation=0)  # INTER_NEAREST
     return np.concatenate([scaled, chase], axis=1)
+
+
+def draw_attention(image: np.ndarray, weights: np.ndarray, cell_px: int = 12) -> None:
+    """An agent's attention over its past frames as a strip of cells at the bottom left, in place: the
+    oldest frame left, the current one right, each cell's brightness its weight over the largest
+    (VTGNet's softmax over the 12 past steps), under a label."""
+    cv2 = require_cv2()
+    w = np.asarray(weights, float).reshape(-1)
+    if w.size == 0 or not np.all(np.isfinite(w)):
+        return
+    level = w / w.max() if w.max() > 0 else np.zeros_like(w)
+    h, width = image.shape[:2]
+    top = h - cell_px - 4
+    left = 4
+    if top < 16 or left + cell_px * w.size > width:
+        return
+    band = image[top - 14: h, : left + cell_px * w.size + 4]
+    band[:] = (band * 0.4).astype(np.uint8)
+    cv2.putText(image, "attention (past -> now)", (left, top - 3), cv2.FONT_HERSHEY_SIMPLEX, 0.35,
+                PANEL_RGB, 1, cv2.LINE_AA)
+    for k, a in enumerate(level):
+        x0 = left + k * cell_px
+        image[top: top + cell_px, x0 + 1: x0 + cell_px - 1] = np.asarray(PLAN_RGB, float) * (0.15 + 0.85 * a)
