@@ -73,6 +73,17 @@ def test_rl_table_benchmarks_a_row_and_reports_its_training_cost(tmp_path):
     assert json.loads((out / "tiny_ppo" / "results.json").read_text())["TrainingConditions-Empty"]["episodes"] == 1
     assert rl_table(["--row", "x=/nonexistent/model.zip"]) == 2
 
+    # --keep: a later invocation with another row keeps tiny_ppo's row from OUT, though its model is gone.
+    (run / "model.zip").rename(tmp_path / "other.zip")
+    common = ["--tasks", "TrainingConditions-Empty", "--episodes-per-task", "1", "--workers", "1",
+              "--runs", str(tmp_path / "runs"), "--out", str(out), "--quiet"]
+    assert rl_table(["--row", f"second={tmp_path / 'other.zip'}", "--keep"] + common) == 0
+    labels = [line.split("|")[1].strip() for line in (out / "table.md").read_text().splitlines()
+              if line.startswith("| ") and "TrainingConditions-Empty" in line and "sb3" not in line]
+    assert labels[:2] == ["tiny_ppo", "second"]
+    assert "| tiny_ppo | sb3 ppo on TrainingConditions-Empty | 64 |" in (out / "table.md").read_text()
+    assert rl_table(["--row", f"third={tmp_path / 'other.zip'}", "--keep"] + common[:3] + ["2"] + common[4:]) == 2
+
 
 def test_init_from_loads_a_model_or_a_policy_file_and_refuses_a_network_that_does_not_fit(tmp_path):
     import gymnasium as gym
