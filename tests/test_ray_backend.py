@@ -15,6 +15,8 @@ from vtg_gym.jobs.backend import Backend
 
 pytestmark = pytest.mark.slow
 RAY = Backend("ray")
+#: Both ways a Ray run writes: the tasks into the shared output folder, or the driver (no shared file system).
+RAYS = pytest.mark.parametrize("backend", [RAY, Backend("ray", driver_writes=True)], ids=["shared", "driver_writes"])
 
 
 @pytest.fixture(scope="module", autouse=True)
@@ -26,12 +28,13 @@ def local_ray():
     ray.shutdown()
 
 
-def test_a_collection_on_ray_equals_the_local_one_byte_for_byte(tmp_path):
+@RAYS
+def test_a_collection_on_ray_equals_the_local_one_byte_for_byte(tmp_path, backend):
     cfg = CollectConfig(towns=("Town01",), vehicles=("car",), traffic=("empty",), weathers=("clear_day", "foggy_day"),
                         episodes_per_weather=1, resolution=(24, 48), route_length_m=(60.0, 90.0))
     local, on_ray = tmp_path / "local", tmp_path / "ray"
     collect(local, cfg, workers=2, progress=False)
-    result = collect(on_ray, cfg, workers=2, progress=False, backend=RAY)
+    result = collect(on_ray, cfg, workers=2, progress=False, backend=backend)
     assert result.episodes_run == 2
     files = sorted(p.relative_to(local) for p in (local / "episodes").rglob("*") if p.is_file())
     assert len(files) == 2 and files == sorted(p.relative_to(on_ray) for p in (on_ray / "episodes").rglob("*")
@@ -40,11 +43,12 @@ def test_a_collection_on_ray_equals_the_local_one_byte_for_byte(tmp_path):
         assert (local / f).read_bytes() == (on_ray / f).read_bytes(), f
 
 
-def test_a_benchmark_on_ray_equals_local(tmp_path):
+@RAYS
+def test_a_benchmark_on_ray_equals_local(tmp_path, backend):
     cfg = BenchmarkConfig(agent="expert", tasks=("NewVehicle-Empty", "TrainingConditions-Empty"), episodes_per_task=2,
                           route_length_m=(60.0, 80.0))
     run_benchmark(tmp_path / "local", cfg, workers=2, progress=False)
-    run_benchmark(tmp_path / "ray", cfg, workers=2, progress=False, backend=RAY)
+    run_benchmark(tmp_path / "ray", cfg, workers=2, progress=False, backend=backend)
     results = [json.loads((tmp_path / d / "results.json").read_text()) for d in ("local", "ray")]
     assert results[0] == results[1] and sum(r["episodes"] for r in results[0].values()) == 4
 
@@ -69,6 +73,13 @@ def test_bad_backend_options_and_ray_missing_are_clear(monkeypatch):
         Backend("slurm")
     with pytest.raises(ValueError, match="--ray-address 'auto' needs --backend ray"):
         Backend("local", "auto")
+    with pytest.raises(ValueError, match="--ray-driver-writes needs --backend ray"):
+        Backend("local", driver_writes=True)
+    from vtg_gym.jobs.pool import WorkerError
+    from vtg_gym.jobs.ray_pool import write_shipped
+
+    with pytest.raises(WorkerError, match="outside its output folder"):
+        write_shipped("/tmp", {"../escape.txt": b"x"})
     from vtg_gym.benchmark.cli import main
 
     monkeypatch.setitem(sys.modules, "ray", None)  # as if Ray were not installed

@@ -3,7 +3,10 @@
 A task runs the same job function as the local pool (``job(task, setup, state) -> (result, state)``);
 ``state`` (the worker's env, one PyBullet client) stays in the Ray worker process between its tasks,
 as it stays in a local worker. Jobs write their own output atomically, so the output folder must be
-one that every node reaches (on one machine, any folder; on a cluster, a shared file system). A task
+one that every node reaches (on one machine, any folder; on a cluster, a shared file system), unless
+``driver_writes``: then each task runs with a temporary folder of its own worker as its output folder
+(``setup[0]``, by the jobs' convention), sends back the files it wrote with its result, and this
+process writes them into the real one, atomically, before it hands the result on. A task
 whose worker is killed mid-episode is retried up to ``max_retries`` times (Ray's own retries); its
 half-written temporary file is never renamed into place, so nothing is duplicated. Ctrl-C cancels the
 tasks in flight and keeps the finished ones.
@@ -13,8 +16,10 @@ from __future__ import annotations
 
 import os
 import sys
+import tempfile
 from collections import deque
 from collections.abc import Iterator
+from pathlib import Path
 from typing import Any
 
 from vtg_gym.jobs.pool import WorkerError, import_job
@@ -33,6 +38,30 @@ def _ray():
 def _run_one(job_spec: str, task: Any, setup: Any) -> Any:
     result, _STATE[job_spec] = import_job(job_spec)(task, setup, _STATE.get(job_spec))
     return result
+
+
+def _run_one_shipping(job_spec: str, task: Any, setup: Any) -> tuple[Any, dict[str, bytes]]:
+    """``driver_writes``: the job with a temporary output folder; its result and the files it wrote
+    there ({path relative to the folder: bytes})."""
+    with tempfile.TemporaryDirectory(prefix="vtg_task_") as tmp:
+        result, _STATE[job_spec] = import_job(job_spec)(task, (tmp, *setup[1:]), _STATE.get(job_spec))
+        files = {p.relative_to(tmp).as_posix(): p.read_bytes() for p in sorted(Path(tmp).rglob("*")) if p.is_file()}
+    return result, files
+
+
+def write_shipped(root: str | os.PathLike, files: dict[str, bytes]) -> None:
+    """Write the files a task shipped under ``root``, each atomically (temporary file, fsync, rename)."""
+    for rel, data in files.items():
+        path = Path(root) / rel
+        if ".." in Path(rel).parts or Path(rel).is_absolute():
+            raise WorkerError(f"a task shipped a file outside its output folder: {rel!r}")
+        path.parent.mkdir(parents=True, exist_ok=True)
+        tmp = path.with_name(f".{path.name}.{os.getpid()}.shipped.tmp")
+        with open(tmp, "wb") as f:
+            f.write(data)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
 
 
 def _worker_env() -> dict[str, str]:
@@ -55,9 +84,10 @@ def init_ray(address: str | None = None, num_cpus: int | None = None) -> None:
 
 
 def run_jobs_ray(job_spec: str, tasks: list[Any], setup: Any, workers: int, address: str | None = None,
-                 max_retries: int = 3) -> Iterator[tuple[Any, Any]]:
+                 max_retries: int = 3, driver_writes: bool = False) -> Iterator[tuple[Any, Any]]:
     """Run ``job_spec`` on every task on Ray, at most ``workers`` at a time; yield ``(task, result)`` as
-    each finishes. ``address`` None starts a private local Ray with ``workers`` CPUs (shut down after)."""
+    each finishes. ``address`` None starts a private local Ray with ``workers`` CPUs (shut down after).
+    ``driver_writes``: the tasks' files come back to this process, which writes them under ``setup[0]``."""
     if workers < 1:
         raise ValueError(f"workers must be >= 1, got {workers}")
     ray = _ray()
@@ -65,7 +95,7 @@ def run_jobs_ray(job_spec: str, tasks: list[Any], setup: Any, workers: int, addr
     if not ray.is_initialized():  # else: the caller's Ray (it keeps it running)
         init_ray(address, workers)
         started = True
-    remote = ray.remote(num_cpus=1, max_retries=max_retries)(_run_one)
+    remote = ray.remote(num_cpus=1, max_retries=max_retries)(_run_one_shipping if driver_writes else _run_one)
     setup_ref = ray.put(setup)
     pending = deque(tasks)
     in_flight: dict[Any, Any] = {}
@@ -84,6 +114,9 @@ def run_jobs_ray(job_spec: str, tasks: list[Any], setup: Any, workers: int, addr
                 except ray.exceptions.RayError as e:  # its worker died more than max_retries times
                     raise WorkerError(f"task {task!r}: its Ray worker died {max_retries + 1} times ({e}); "
                                       "giving up") from None
+                if driver_writes:
+                    result, files = result
+                    write_shipped(setup[0], files)
                 yield task, result
     finally:
         for ref in in_flight:
