@@ -180,7 +180,7 @@ def main(argv: list[str] | None = None) -> int:
             {"model": portable(path), "episodes_per_task": args.episodes_per_task, "seed": args.seed,
              "training_cost": costs[label], "wall_s_this_invocation": round(walls[label], 1)}, indent=2))
     text = render(results, walls, args.episodes_per_task) + "\n" + cost_table(costs)
-    if plot_curves(rows, out / "learning_curves.png"):
+    if plot_curves(rows, out / "learning_curves.png") or (kept and (out / "learning_curves.png").exists()):
         text += "\n![learning curves](learning_curves.png)\n"
     out.mkdir(parents=True, exist_ok=True)
     (out / "table.md").write_text(text)
