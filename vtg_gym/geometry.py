@@ -11,6 +11,8 @@ radians), and the suite's frames, in one place:
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 
@@ -88,3 +90,12 @@ def odometry_to_trajectory(points: np.ndarray) -> np.ndarray:
     """Odometry-frame (x forward, y left) [..., 2] -> trajectory-frame (x right, y forward) [..., 2]."""
     p = np.asarray(points)
     return np.stack([-p[..., 1], p[..., 0]], axis=-1)
+
+
+def pure_pursuit(alpha_rad: float, distance_m: float, wheelbase_m: float) -> float:
+    """The pure-pursuit law (Coulter 1992): the bicycle-model steering angle [rad] whose arc from the
+    rear axle reaches a target at bearing ``alpha_rad`` and distance ``distance_m`` from it,
+    ``atan(2 L sin(alpha) / d)``; the angle has the sign of ``alpha``. Every pure pursuit of the suite
+    (the expert's steering and its recovery rollouts, the trajectory tracker, the traffic video's
+    driver, the synthetic fixture's expert) calls this one; each keeps its own look-ahead and gains."""
+    return math.atan2(2.0 * wheelbase_m * math.sin(alpha_rad), distance_m)

@@ -31,6 +31,7 @@ import numpy as np
 
 from agents.trajectory.spec import CONTROL_HZ, STRIDE
 from vtg_gym.expert.longitudinal import SpeedController
+from vtg_gym.geometry import pure_pursuit
 from vtg_gym.vehicles.spec import CAR, MOTORCYCLE, VehicleSpec
 
 TRAJECTORY_DT_S = STRIDE / CONTROL_HZ  # seconds between a plan's points
@@ -150,7 +151,7 @@ class TrajectoryTracker:
         if dist < 1e-3:
             return self._last_steer
         alpha = math.atan2(-x_right, y_fwd)  # left positive, like the env's steering
-        delta = math.atan2(2.0 * spec.wheelbase_m * math.sin(alpha), dist)
+        delta = pure_pursuit(alpha, dist, spec.wheelbase_m)
         if g.yaw_damping and speed > 1.0:
             implied = math.atan(yaw_rate * spec.wheelbase_m / speed)
             delta += g.yaw_damping * (delta - implied)

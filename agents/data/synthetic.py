@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from vtg_gym.geometry import from_body_frame, to_body_frame
+from vtg_gym.geometry import from_body_frame, pure_pursuit, to_body_frame
 
 WEATHERS = ("clear_day", "clear_sunset", "foggy_day", "rainy_day", "rainy_sunset")
 LANE_WIDTH = 3.5
@@ -249,7 +249,7 @@ def simulate_episode(cfg: SyntheticConfig, episode: int) -> tuple[dict[str, np.n
         k = min(int(np.searchsorted(route.arc, s_now + look)), len(route.points) - 1)
         target = to_body_frame(route.points[k], np.array([x, y]), yaw)
         alpha = math.atan2(target[0], max(target[1], 1e-3))            # to the right positive
-        delta = math.atan2(2 * WHEELBASE * math.sin(alpha), look)
+        delta = pure_pursuit(alpha, look, WHEELBASE)
         steer = float(np.clip(delta / MAX_STEER_RAD, -1, 1))
         # expert: target speed with braking for turns and obstacles ahead
         ahead = slice(progress, min(progress + 120, len(route.points)))

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from vtg_gym.geometry import pure_pursuit
 from vtg_gym.routing.route import Route
 
 
@@ -25,7 +26,7 @@ def pure_pursuit_angle(rear_xy: np.ndarray, yaw: float, target_xy: np.ndarray, w
     x, y = c * rel[0] + s * rel[1], -s * rel[0] + c * rel[1]
     d = max(float(np.hypot(x, y)), 1e-3)
     alpha = float(np.arctan2(y, x))
-    return float(np.arctan2(2.0 * wheelbase_m * np.sin(alpha), d))
+    return pure_pursuit(alpha, d, wheelbase_m)
 
 
 def lookahead_distance(speed_m_s: float, min_m: float, gain_s: float, max_m: float) -> float:

@@ -17,6 +17,7 @@ import math
 import numpy as np
 
 from vtg_gym.expert.lateral import lookahead_distance, point_at
+from vtg_gym.geometry import pure_pursuit
 from vtg_gym.routing.route import Route
 from vtg_gym.traffic import obb
 from vtg_gym.traffic.base import Obstacle
@@ -64,7 +65,7 @@ def pursue(route: Route, rear_xy: np.ndarray, yaw: float, s_rear: float, step_m:
         rx, ry = tx - x, ty - y
         fx, fy = c * rx + s * ry, -s * rx + c * ry  # the target in the vehicle frame
         alpha = math.atan2(fy, fx)
-        delta = math.atan2(2.0 * wheelbase_m * math.sin(alpha), max(math.hypot(fx, fy), 1e-3))
+        delta = pure_pursuit(alpha, max(math.hypot(fx, fy), 1e-3), wheelbase_m)
         delta = min(max(delta, -max_steer_rad), max_steer_rad)
         kappa = math.tan(delta) / wheelbase_m
         if abs(kappa) < 1e-6:  # the exact arc of length ds at curvature kappa

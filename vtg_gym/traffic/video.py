@@ -24,6 +24,7 @@ from PIL import Image
 import vtg_gym  # noqa: F401  (registers the envs)
 from vtg_gym.traffic.pedestrians import Mode
 from vtg_gym.collision import CollisionClass
+from vtg_gym.geometry import pure_pursuit
 
 
 def demo_action(priv, horizon_s: float = 2.0) -> np.ndarray:
@@ -35,7 +36,7 @@ def demo_action(priv, horizon_s: float = 2.0) -> np.ndarray:
     rel = look - ego.position[:2]
     alpha = math.atan2(rel[1], rel[0]) - ego.yaw
     ld = max(float(np.hypot(*rel)), 1e-3)
-    steer = math.atan2(2.0 * spec.wheelbase_m * math.sin(alpha), ld) / spec.max_steer_rad
+    steer = pure_pursuit(alpha, ld, spec.wheelbase_m) / spec.max_steer_rad
     # Obstacles (now and predicted up to horizon_s ahead) near the route ahead.
     lo, hi = route.index_at(s), route.index_at(s + 45.0)
     path, path_s = route.xy[lo:hi + 1], route.s[lo:hi + 1]
