@@ -135,3 +135,25 @@ def test_frame_cache_serves_the_same_frames_and_never_a_stale_episode(tmp_path):
     fresh = OfflineData(path, (20, 30), seed=0)
     assert not torch.equal(fresh.episodes[0].frames, first.episodes[0].frames)
     assert torch.equal(fresh.episodes[1].frames, first.episodes[1].frames)
+
+
+def test_the_synthetic_fixture_steers_like_the_env_positive_left():
+    """The fixture shares the product's facts: a left turn is a positive steer and a rising yaw, as in
+    the env; the car's steering limit and wheelbase; the paper's weathers."""
+    from agents.data.synthetic import MAX_STEER_RAD, WEATHERS, WHEELBASE, SyntheticConfig, simulate_episode
+    from vtg_gym.vehicles.spec import CAR
+    from vtg_gym.weather.presets import PAPER_WEATHERS
+
+    assert (WHEELBASE, MAX_STEER_RAD, WEATHERS) == (CAR.wheelbase_m, CAR.max_steer_rad, tuple(PAPER_WEATHERS))
+    left = right = 0
+    for episode in range(4):
+        steps, _ = simulate_episode(SyntheticConfig(out="unused", steps=400, noise=False), episode)
+        turn_rate = np.gradient(np.unwrap(steps["yaw"]))
+        for command, sign in ((0, 1.0), (1, -1.0)):  # 0 turn left, 1 turn right (the env's order)
+            rows = (steps["command"] == command) & (np.abs(turn_rate) > 0.01)
+            if rows.sum() > 10:
+                assert np.mean(np.sign(steps["expert_action"][rows, 0]) == sign) > 0.8
+                assert np.mean(np.sign(turn_rate[rows]) == sign) > 0.8
+                left += command == 0
+                right += command == 1
+    assert left and right  # both kinds of turn were seen

@@ -20,11 +20,15 @@ from dataclasses import dataclass
 import numpy as np
 
 from vtg_gym.geometry import from_body_frame, pure_pursuit, to_body_frame
+from vtg_gym.vehicles.spec import CAR
+from vtg_gym.weather.presets import PAPER_WEATHERS
 
-WEATHERS = ("clear_day", "clear_sunset", "foggy_day", "rainy_day", "rainy_sunset")
+#: The product's own facts: the paper's five weathers, the car's wheelbase and steering limit, and the
+#: env's steering sign (positive steers left), so the fixture's actions mean what the env's do.
+WEATHERS = tuple(PAPER_WEATHERS)
 LANE_WIDTH = 3.5
-WHEELBASE = 2.8
-MAX_STEER_RAD = math.radians(35.0)
+WHEELBASE = CAR.wheelbase_m
+MAX_STEER_RAD = CAR.max_steer_rad
 
 
 @dataclass(frozen=True)
@@ -248,7 +252,7 @@ def simulate_episode(cfg: SyntheticConfig, episode: int) -> tuple[dict[str, np.n
         look = float(np.clip(0.6 * v + 4.0, 5.0, 12.0))
         k = min(int(np.searchsorted(route.arc, s_now + look)), len(route.points) - 1)
         target = to_body_frame(route.points[k], np.array([x, y]), yaw)
-        alpha = math.atan2(target[0], max(target[1], 1e-3))            # to the right positive
+        alpha = math.atan2(-target[0], max(target[1], 1e-3))           # to the left positive, as the env
         delta = pure_pursuit(alpha, look, WHEELBASE)
         steer = float(np.clip(delta / MAX_STEER_RAD, -1, 1))
         # expert: target speed with braking for turns and obstacles ahead
@@ -288,10 +292,10 @@ def simulate_episode(cfg: SyntheticConfig, episode: int) -> tuple[dict[str, np.n
         rec["heading_error"].append((yaw - math.atan2(tan[1], tan[0]) + math.pi) % (2 * math.pi) - math.pi)
         rec["route_completion"].append(s_now / route.arc[-1])
         rec["time"].append(t)
-        # kinematic bicycle: positive steer turns right (yaw decreases)
+        # kinematic bicycle: positive steer turns left (yaw increases), as in the env
         acc = 3.0 * applied[1] - 6.0 * applied[2]
         v = max(0.0, v + acc * dt)
-        yaw -= v / WHEELBASE * math.tan(applied[0] * MAX_STEER_RAD) * dt
+        yaw += v / WHEELBASE * math.tan(applied[0] * MAX_STEER_RAD) * dt
         x += v * math.cos(yaw) * dt
         y += v * math.sin(yaw) * dt
     steps = {k: np.asarray(val) for k, val in rec.items()}
