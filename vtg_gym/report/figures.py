@@ -46,7 +46,8 @@ def success_bars(runs: list[Run], key: str, out: Path) -> Path:
             eps = [e for e in run.episodes if e[key] == g]
             rates.append(100.0 * sum(e["success"] for e in eps) / len(eps) if eps else np.nan)
         ax.bar(np.arange(len(groups)) + (i - (len(runs) - 1) / 2) * width, rates, width, label=run.label)
-    ax.set_xticks(np.arange(len(groups)), [column_title(g) if key == "task" else g for g in groups], fontsize=8)
+    ax.set_xticks(np.arange(len(groups)), [column_title(g).replace(" ", "\n", 1) if key == "task" else g for g in groups],
+                  fontsize=8)
     ax.set_ylabel("success %")
     ax.set_ylim(0, 105)
     ax.legend(fontsize=7, ncols=min(len(runs), 4))
