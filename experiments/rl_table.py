@@ -63,7 +63,9 @@ def training_cost(model_path: Path) -> dict:
     if result.exists():  # agents.rl.train_imitation
         r = json.loads(result.read_text())
         steps = int(r["expert_labels"])
-        return {"trainer": f"imitation {r['method']}", "env_steps": steps, "expert_labels": steps,
+        trainer = f"imitation {r['method']}" + (f" on {r['task']}" if "task" in r else "")
+        trainer += ", steer/accel action" if r.get("action") == "accel" else ""
+        return {"trainer": trainer, "env_steps": steps, "expert_labels": steps,
                 "wall_s": float(r["wall_s"]), "steps_per_s": steps / max(float(r["wall_s"]), 1e-9)}
     fps = _tb_scalars(run, "time/fps")
     if fps:  # agents.rl.train_sb3 (a resumed run has several event files: wall time is their sum)
@@ -75,6 +77,7 @@ def training_cost(model_path: Path) -> dict:
                 wall += pts[-1][1] - float(f.name.split(".")[3])
         steps = fps[-1][0]
         trainer = f"sb3 {config.get('algo', '?')} on {config.get('task', '?')}"
+        trainer += ", steer/accel action" if config.get("action") == "accel" else ""
         if config.get("init_from"):
             trainer += f", started from {Path(config['init_from']).parent.name}/{Path(config['init_from']).name}"
         return {"trainer": trainer, "env_steps": steps,
