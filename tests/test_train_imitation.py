@@ -82,3 +82,24 @@ def test_bad_options_are_clear():
         ti.ILConfig(out="x", task="Nowhere")
     with pytest.raises(ValueError, match="at least --rounds"):
         ti.ILConfig(out="x", expert_steps=3, rounds=5)
+
+
+def test_learner_deterministic_drives_by_the_policys_mean(tmp_path):
+    import gymnasium as gym
+    from imitation.algorithms import dagger
+    from stable_baselines3.common.vec_env import DummyVecEnv
+
+    import vtg_gym  # noqa: F401
+
+    venv = DummyVecEnv([lambda: gym.make("vtg_gym/Drive-v0", observation="state", traffic="empty")])
+    cfg = ti.ILConfig(out=str(tmp_path), n_envs=1)
+    trainer = dagger.DAggerTrainer(venv=venv, scratch_dir=tmp_path / "s", rng=np.random.default_rng(0),
+                                   bc_trainer=ti.bc_trainer(cfg, venv, tmp_path))
+    trainer.beta_schedule = lambda _: 0.0  # the learner drives every step
+    obs = np.repeat(venv.reset(), 8, axis=0)
+    mean = trainer.policy.predict(obs, deterministic=True)[0]
+    sure = ti.trajectory_collector(trainer, deterministic=True).get_robot_acts
+    np.testing.assert_array_equal(sure(obs), mean)
+    sampled = ti.trajectory_collector(trainer, deterministic=False).get_robot_acts(obs)  # imitation's default
+    assert np.abs(sampled - mean).max() > 1e-3
+    venv.close()

@@ -72,6 +72,10 @@ class ILConfig:
     """The policy's action: pedals, the env's [steer, throttle, brake]; accel, [steer, accel] with accel in
     [-1, 1] (> 0 throttle, < 0 brake; vtg_gym.wrappers.steer_accel): a regressed brake near 0 cannot
     hold the car still. --agent sb3 maps it back by itself."""
+    learner_deterministic: bool = False
+    """DAgger: the learner drives by its policy's mean, as the benchmark drives it, instead of sampling
+    from it (imitation's default). A sampled learner pulls away from rest by its noise where its mean
+    would not, so the states it reaches are not the ones it meets in the benchmark."""
     noise: bool = True
     """AddNoise steering perturbations while collecting (the benchmark's 5 s period)."""
     seed: int = 0
@@ -187,7 +191,7 @@ def train_dagger(cfg: ILConfig, out: Path) -> dict:
             if have < per_round:
                 venv.seed(cfg.seed + 1000 * r)  # each round its own routes (seeds of its first episodes)
                 trainer.rng = np.random.default_rng([cfg.seed, r])  # the round's coin flips: the same on resume
-                collector = trainer.create_trajectory_collector()
+                collector = trajectory_collector(trainer, cfg.learner_deterministic)
                 expert = ExpertPolicy(collector)
 
                 def step(obs):
@@ -207,6 +211,14 @@ def train_dagger(cfg: ILConfig, out: Path) -> dict:
         return {"expert_labels": int(sum(rounds)), "labels_per_round": rounds}
     finally:
         venv.close()
+
+
+def trajectory_collector(trainer, deterministic: bool):
+    """The trainer's collector for its current round; ``deterministic``: the learner acts by its mean."""
+    collector = trainer.create_trajectory_collector()
+    if deterministic:
+        collector.get_robot_acts = lambda obs: trainer.policy.predict(obs, deterministic=True)[0]
+    return collector
 
 
 def _round_labels(trainer, round_num: int) -> int:
