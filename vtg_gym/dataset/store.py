@@ -49,7 +49,7 @@ def create(root: str | os.PathLike, meta: dict[str, Any] | None = None) -> Path:
     root = Path(root)
     (root / EPISODE_DIR).mkdir(parents=True, exist_ok=True)
     doc = {"format": FORMAT, "version": FORMAT_VERSION, "meta": meta or {}}
-    _atomic_write_bytes(root / META_FILE, json.dumps(doc, indent=2, sort_keys=True).encode())
+    atomic_write_bytes(root / META_FILE, json.dumps(doc, indent=2, sort_keys=True).encode())
     return root
 
 
@@ -81,7 +81,8 @@ def write_episode(root: str | os.PathLike, episode_id: int, steps: dict[str, np.
     return path
 
 
-def _atomic_write_bytes(path: Path, data: bytes) -> None:
+def atomic_write_bytes(path: Path, data: bytes) -> None:
+    """Write ``data`` to ``path`` through a temporary file beside it (fsync, rename): never half a file."""
     tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
     with open(tmp, "wb") as f:
         f.write(data)

@@ -22,6 +22,7 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
+from vtg_gym.dataset.store import atomic_write_bytes
 from vtg_gym.jobs.pool import WorkerError, import_job
 
 _STATE: dict[str, Any] = {}  # in each Ray worker process: the job's state, kept between tasks
@@ -56,12 +57,7 @@ def write_shipped(root: str | os.PathLike, files: dict[str, bytes]) -> None:
         if ".." in Path(rel).parts or Path(rel).is_absolute():
             raise WorkerError(f"a task shipped a file outside its output folder: {rel!r}")
         path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_name(f".{path.name}.{os.getpid()}.shipped.tmp")
-        with open(tmp, "wb") as f:
-            f.write(data)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
+        atomic_write_bytes(path, data)
 
 
 def _worker_env() -> dict[str, str]:
