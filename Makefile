@@ -15,7 +15,7 @@ $(VENV)/.installed: pyproject.toml constraints.txt
 install: $(VENV)/.installed
 
 demo: install
-	$(PY) -m vtg_gym.demo
+	$(PY) -m vtg_gym.tools.demo
 
 test: install
 	$(PY) -m pytest -q -n 2 --dist loadfile --durations=15 tests
@@ -24,7 +24,7 @@ test-fast: install
 	$(PY) -m pytest -q -m "not slow" tests
 
 pictures: install
-	$(PY) -m vtg_gym.pictures --out pictures
+	$(PY) -m vtg_gym.tools.pictures --out pictures
 
 clean:
 	rm -rf $(VENV) .pytest_cache

@@ -1,6 +1,6 @@
 """Env speed with dynamic traffic against empty traffic, measured in one process.
 
-The ego is driven by the demo driver of ``vtg_gym.traffic.video`` (route following that slows for
+The ego is driven by the demo driver of ``vtg_gym.tools.traffic_video`` (route following that slows for
 what is ahead, so that episodes do not end in a crash at once); only the time inside ``env.step``
 is counted (CPU time of this process, which other load on the machine disturbs less than wall
 time), for both kinds. Empty and dynamic runs alternate for ``--rounds`` rounds and the best
@@ -32,7 +32,7 @@ import numpy as np  # noqa: E402
 
 import vtg_gym  # noqa: E402,F401
 from vtg_gym.traffic.pedestrians import Mode  # noqa: E402
-from vtg_gym.traffic.video import demo_action  # noqa: E402
+from vtg_gym.tools.traffic_video import demo_action  # noqa: E402
 
 
 def steps_per_s(env, steps: int, seed: int) -> float:

@@ -12,7 +12,7 @@ LAYERS = {
     2: ["envs", "wrappers"],
     3: ["expert", "agent", "sb3_agent"],
     4: ["jobs", "collect", "benchmark", "dataset"],
-    5: ["demo", "pictures", "report"],
+    5: ["tools", "report"],
 }
 LAYER_OF = {name: layer for layer, names in LAYERS.items() for name in names}
 IMPORT = re.compile(r"^\s*(?:from|import) (vtg_gym|agents)\.(\w+)", re.M)

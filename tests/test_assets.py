@@ -1,8 +1,10 @@
 """Assets are packaged, and the vehicle URDFs match their specs."""
 
+import os
 import subprocess
 import sys
 import zipfile
+from pathlib import Path
 
 import pytest
 
@@ -16,12 +18,33 @@ def test_committed_urdf_matches_its_spec(name):
     assert urdf_path(spec).read_text() == vehicle_urdf(spec), "run `python -m vtg_gym.vehicles.urdf`"
 
 
-def test_wheel_contains_assets(tmp_path):
-    root = __import__("pathlib").Path(__file__).resolve().parents[1]
+def test_the_checkout_keeps_its_assets_at_the_top_level():
+    from vtg_gym.assets_path import ASSETS_DIR
+
+    root = Path(__file__).resolve().parents[1]
+    assert ASSETS_DIR == root / "assets" and not (root / "vtg_gym" / "assets").exists()
+
+
+def test_a_wheel_installed_outside_the_checkout_finds_its_assets(tmp_path):
+    """The top-level assets/ goes into the wheel as vtg_gym/assets/ (setup.py), and an install of that
+    wheel, imported from elsewhere, reads its own copy: a town loads, a vehicle URDF is there."""
+    root = Path(__file__).resolve().parents[1]
     subprocess.run([sys.executable, "-m", "pip", "wheel", str(root), "--no-deps", "--no-build-isolation", "-q",
-                    "-w", str(tmp_path)], check=True)
-    wheel = next(tmp_path.glob("vtg_gym-*.whl"))
+                    "-w", str(tmp_path / "dist")], check=True, capture_output=True)
+    wheel = next((tmp_path / "dist").glob("vtg_gym-*.whl"))
     names = zipfile.ZipFile(wheel).namelist()
     for needed in ("vtg_gym/assets/towns/Town01.json", "vtg_gym/assets/towns/Town02.json",
                    "vtg_gym/assets/vehicles/car.urdf", "vtg_gym/assets/vehicles/motorcycle.urdf"):
         assert needed in names
+    site = tmp_path / "site"
+    subprocess.run([sys.executable, "-m", "pip", "install", "--no-deps", "--no-index", "-q", "--target", str(site),
+                    str(wheel)], check=True, capture_output=True)
+    probe = ("import vtg_gym, vtg_gym.assets_path as a; from vtg_gym.town import available_towns, load_town; "
+             "from vtg_gym.vehicles.spec import VEHICLES; from vtg_gym.vehicles.urdf import urdf_path; "
+             "print(vtg_gym.__file__); print(a.ASSETS_DIR); print(available_towns()); "
+             "print(len(load_town('Town02').graph.lanes) > 0, all(urdf_path(s).is_file() for s in VEHICLES.values()))")
+    env = {**os.environ, "PYTHONPATH": str(site)}
+    out = subprocess.run([sys.executable, "-c", probe], cwd=tmp_path, env=env, check=True, capture_output=True,
+                         text=True).stdout.split("\n")
+    assert out[0].startswith(str(site)) and out[1] == str(site / "vtg_gym" / "assets"), out
+    assert out[2] == "['Town01', 'Town02']" and out[3] == "True True", out

@@ -14,7 +14,7 @@ from agents.closed_loop.tracker import TRAJECTORY_DT_S
 from agents.registry import get as get_model
 from agents.train.checkpoint import save_checkpoint
 from agents_helpers import scratch_dir, tiny_config
-from vtg_gym.agent import make_agent
+from vtg_gym.agent import EpisodeDescription, make_agent
 from vtg_gym.vehicles.spec import VEHICLES
 
 
@@ -91,13 +91,13 @@ def checkpoints():
     return out
 
 
-@pytest.mark.parametrize("agent, model", [("vtgnet", "vtgnet"), ("cilrs", "cilrs_pp")])
+@pytest.mark.parametrize("agent, model", [("trajectory", "vtgnet"), ("vtgnet", "vtgnet"), ("cilrs", "cilrs_pp")])
 def test_learned_agents_drive_the_env(checkpoints, agent, model):
     drv = make_agent(agent, checkpoint=checkpoints[model])
     env = gym.make("vtg_gym/Drive-v0", vehicle="motorcycle", route_length_m=(60, 100))
     try:
         obs, info = env.reset(seed=0)
-        drv.reset(env)
+        drv.reset(EpisodeDescription.of(env))
         for _ in range(30):
             a = drv.act(obs, info)
             assert a.shape == (3,) and a.dtype == np.float32 and np.all(np.isfinite(a))
@@ -105,7 +105,8 @@ def test_learned_agents_drive_the_env(checkpoints, agent, model):
             obs, _, term, trunc, info = env.step(a)
             if term or trunc:
                 break
-        if agent == "vtgnet":
+        if model == "vtgnet":
+            assert drv.tracker.spec.name == "motorcycle"  # the tracker of the vehicle it was told of
             assert drv.last_plan.shape == (22, 3) and drv.last_uncertainty > 0
             assert drv.last_attention.shape == (12,) and abs(drv.last_attention.sum() - 1) < 1e-5  # a softmax
     finally:

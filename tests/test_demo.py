@@ -1,4 +1,4 @@
-"""The Quickstart's main job (``make demo`` = ``python -m vtg_gym.demo``) runs end to end and its
+"""The Quickstart's main job (``make demo`` = ``python -m vtg_gym.tools.demo``) runs end to end and its
 outputs say what the README says: a dataset, a trained VTGNet with open-loop metrics, the expert at
 100% on every benchmark task, pictures. Rerunning it resumes instead of redoing."""
 
@@ -12,7 +12,7 @@ import pytest
 @pytest.mark.slow
 def test_demo_runs_end_to_end_and_resumes(tmp_path):
     out = tmp_path / "demo"
-    cmd = [sys.executable, "-m", "vtg_gym.demo", "--out", str(out), "--workers", "2"]
+    cmd = [sys.executable, "-m", "vtg_gym.tools.demo", "--out", str(out), "--workers", "2"]
     first = subprocess.run(cmd, capture_output=True, text=True, timeout=1200)
     assert first.returncode == 0, first.stdout[-3000:] + first.stderr[-3000:]
     assert "demo finished" in first.stdout

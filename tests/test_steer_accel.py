@@ -56,6 +56,7 @@ def test_the_expert_labels_in_steer_accel_and_drives_through_it():
     venv = DummyVecEnv([lambda: SteerAccel(gym.make("vtg_gym/Drive-v0", observation="state", **ROUTE))])
     expert = ExpertPolicy(venv)
     assert expert.action_space == ACCEL_SPACE
+    venv.seed(0)  # an unseeded reset draws its route from OS entropy: a route without a brake would fail
     obs = venv.reset()
     outcome, braked = None, 0
     for _ in range(2000):

@@ -17,7 +17,7 @@ from vtg_gym.traffic.config import DynamicTrafficConfig
 from vtg_gym.traffic.dynamic import DynamicTraffic, in_wedge, road_km
 from vtg_gym.traffic.junctions import connector_geometry, waiting_overlaps
 from vtg_gym.traffic.pedestrians import Mode
-from vtg_gym.traffic.video import demo_action
+from vtg_gym.tools.traffic_video import demo_action
 from vtg_gym.collision import CollisionClass
 
 BRAKE = np.array([0.0, 0.0, 1.0], np.float32)

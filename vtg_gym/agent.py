@@ -1,15 +1,24 @@
-"""The interface every driver implements, and the registry that names them.
+"""The interface every driver implements, what it is told about an episode, and the table that names drivers.
 
 An **agent** drives one episode at a time::
 
     agent = make_agent("expert")
+    env = gym.make("vtg_gym/Drive-v0", privileged_info=agent.needs_privileged, camera_enabled=agent.needs_camera)
     obs, info = env.reset(seed=s)
-    agent.reset(env)                      # after env.reset: a privileged agent reads the new route
+    agent.reset(EpisodeDescription.of(env))   # after env.reset: what the agent may know of this episode
     while True:
         action = agent.act(obs, info)     # np.float32[3]: steer [-1, 1], throttle [0, 1], brake [0, 1]
         obs, reward, terminated, truncated, info = env.step(action)
         if terminated or truncated:
             break
+
+**What an agent is told.** ``reset`` receives an :class:`EpisodeDescription` (the vehicle's public
+spec, the control period, the camera, the spaces), never the env: an agent sees the world only through
+``obs`` and ``info``. A privileged agent (the expert) reads the route, its own state and the other
+road users from ``info["privileged"]``, which the env fills when it is made with
+``privileged_info=True``: the agent says it needs that with ``needs_privileged = True``, and the
+benchmark and the collector build its env so. For code written against the older call, the agents of
+this suite still accept ``reset(env)``; :func:`describe` turns either into a description.
 
 The class attribute ``needs_camera`` says whether the agent looks at ``obs["image"]``. The benchmark
 and the collector build the env with ``camera_enabled=needs_camera``, so a privileged agent (the
@@ -18,23 +27,65 @@ expert) does not pay for rendering. An agent may also declare ``env_options`` (a
 benchmark merges them into the env's options, except the ones a task fixes (town, vehicle, traffic,
 weather).
 
-**Registry.** ``register_agent("name", factory)`` makes ``make_agent("name", **kwargs)`` (and
-``python -m vtg_gym.benchmark --agent name``) call ``factory(**kwargs)``. A factory may be a callable
-or a ``"module:attribute"`` string that is imported only when the agent is made. Without registering
-anything, ``make_agent("package.module:factory")`` imports and calls that factory directly: this is
-how ``agents/`` (VTGNet, CILRS, ...) plug in without editing vtg_gym. Worker processes (spawned, not
-forked) re-create agents from ``agent_spec(name)``, a ``"module:attribute"`` string, so a factory
-registered at run time must be a module-level callable.
+**Names.** ``AGENTS`` (below) is the one table of the suite's drivers: name -> ``"module:attribute"``,
+imported only when the agent is made. ``register_agent("name", factory)`` adds a user's own, so that
+``make_agent("name", **kwargs)`` (and ``python -m vtg_gym.benchmark --agent name``) calls
+``factory(**kwargs)``. Without registering anything, ``make_agent("package.module:factory")`` imports
+and calls that factory directly. Worker processes (spawned, not forked) re-create agents from
+``agent_spec(name)``, a ``"module:attribute"`` string, so a factory registered at run time must be a
+module-level callable.
 """
 
 from __future__ import annotations
 
 import importlib
 from collections.abc import Callable
+from dataclasses import dataclass
 from typing import Any, Protocol, Union, runtime_checkable
 
 import gymnasium as gym
 import numpy as np
+
+from vtg_gym.sensors.camera import CameraConfig
+from vtg_gym.vehicles.spec import VehicleSpec
+
+
+@dataclass(frozen=True)
+class EpisodeDescription:
+    """What an agent is told at the start of an episode (``Agent.reset``), instead of the env itself.
+
+    vehicle: the ego vehicle's public spec (wheelbase, steering range, size, camera mount, limits).
+    dt_s: the control period: seconds between two ``act`` calls [s].
+    camera: the front camera's image size and optics.
+    camera_enabled: whether ``obs["image"]`` is rendered (False: zeros).
+    privileged_info: whether each ``info`` holds ``info["privileged"]``, the expert's inputs.
+    observation_space, action_space: the spaces of the env as the agent meets it (after its wrappers).
+    """
+
+    vehicle: VehicleSpec
+    dt_s: float
+    camera: CameraConfig
+    camera_enabled: bool
+    privileged_info: bool
+    observation_space: gym.Space
+    action_space: gym.Space
+
+    @classmethod
+    def of(cls, env: gym.Env) -> "EpisodeDescription":
+        """The description of the episode ``env`` (any wrapper stack over a vtg_gym driving env) is in."""
+        base = env.unwrapped
+        config = getattr(base, "config", None)
+        if not hasattr(base, "vehicle_spec") or config is None:
+            raise TypeError(f"an EpisodeDescription needs a vtg_gym driving env, got {type(base).__name__}")
+        return cls(vehicle=base.vehicle_spec, dt_s=float(config.dt), camera=config.camera,
+                   camera_enabled=bool(config.camera_enabled), privileged_info=bool(config.privileged_info),
+                   observation_space=env.observation_space, action_space=env.action_space)
+
+
+def describe(episode: "EpisodeDescription | gym.Env") -> EpisodeDescription:
+    """``episode`` itself if it is a description, else the description of the env given (the older
+    ``reset(env)`` call, still accepted by this suite's agents)."""
+    return episode if isinstance(episode, EpisodeDescription) else EpisodeDescription.of(episode)
 
 
 @runtime_checkable
@@ -43,10 +94,12 @@ class Agent(Protocol):
 
     #: Whether ``act`` reads ``obs["image"]``; if False the env may skip rendering (zeros instead).
     needs_camera: bool
+    #: (optional, default False) Whether ``act`` reads ``info["privileged"]``: the env is then made
+    #: with ``privileged_info=True``.
 
-    def reset(self, env: gym.Env) -> None:
-        """Start a new episode; called right after ``env.reset()``. A privileged agent may keep ``env``
-        and call ``env.unwrapped.privileged()``; a learned agent ignores it and clears its history."""
+    def reset(self, episode: EpisodeDescription) -> None:
+        """Start a new episode; called right after ``env.reset()``. A learned agent clears its history
+        and sets up what depends on the vehicle (e.g. a tracker's gains)."""
 
     def act(self, obs: dict[str, Any], info: dict[str, Any]) -> np.ndarray:
         """The action for this step: ``np.float32[3]`` = steer (-1 right .. +1 left), throttle, brake."""
@@ -54,17 +107,29 @@ class Agent(Protocol):
 
 AgentFactory = Union[Callable[..., Agent], str]
 
-#: name -> factory (a callable or a "module:attribute" string imported lazily).
-_REGISTRY: dict[str, AgentFactory] = {
-    "expert": "vtg_gym.expert:ExpertAgent",
+#: The suite's drivers: name -> "module:attribute", imported only when the agent is made.
+#: Agents are named for how they drive; four are also named for the model they drive by default (its
+#: released checkpoint in ``agents/checkpoints/``): ``vtgnet``, ``frame_planner`` and ``cilrs_pp`` are
+#: ``trajectory`` / ``cilrs`` with that default, and take any other checkpoint of their kind too.
+AGENTS: dict[str, str] = {
+    "expert": "vtg_gym.expert:ExpertAgent",  # the privileged autopilot (reads info["privileged"])
     # Learned agents live in ``agents/`` (the ``agents`` extra); imported only when asked for.
-    "vtgnet": "agents.closed_loop:TrajectoryAgent",  # any trajectory model checkpoint, tracked by a PID
-    "cilrs": "agents.closed_loop:ControlAgent",  # CILRS / CILRS++ checkpoints: end-to-end control
-    "cilrs_pp": "agents.closed_loop:cilrs_pp_agent",  # the same, defaulting to the released CILRS++
-    "frame_planner": "agents.closed_loop:frame_planner_agent",  # trajectory agent, the released frame planner
+    "trajectory": "agents.closed_loop:TrajectoryAgent",  # any trajectory-model checkpoint, tracked by a PID
+    "vtgnet": "agents.closed_loop:TrajectoryAgent",  # the same agent; default: the released VTGNet
+    "frame_planner": "agents.closed_loop:frame_planner_agent",  # the same; default: the released frame planner
+    "cilrs": "agents.closed_loop:ControlAgent",  # any CILRS / CILRS++ checkpoint: end-to-end control
+    "cilrs_pp": "agents.closed_loop:cilrs_pp_agent",  # the same; default: the released CILRS++
     "expert_plan": "agents.closed_loop:ExpertPlanAgent",  # the expert's plan through the tracker (its check)
     "sb3": "vtg_gym.sb3_agent:SB3Agent",  # any saved Stable-Baselines3 model or SB3/imitation policy
 }
+
+#: name -> factory: the table above plus what ``register_agent`` added in this process.
+_REGISTRY: dict[str, AgentFactory] = dict(AGENTS)
+
+
+def needs_privileged(agent: Any) -> bool:
+    """Whether ``agent`` reads ``info["privileged"]`` (its optional ``needs_privileged``, default False)."""
+    return bool(getattr(agent, "needs_privileged", False))
 
 
 def register_agent(name: str, factory: AgentFactory, *, overwrite: bool = False) -> None:

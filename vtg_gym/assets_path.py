@@ -1,10 +1,13 @@
-"""Where the packaged assets (town specs, vehicle URDFs) live, in a checkout or after ``pip install``."""
+"""Where the assets (town specs, vehicle URDFs) live: the top-level ``assets/`` of a source checkout
+(editable install or none), or ``vtg_gym/assets/`` inside an installed wheel (``setup.py`` maps it)."""
 
 from __future__ import annotations
 
 from pathlib import Path
 
-ASSETS_DIR = Path(__file__).resolve().parent / "assets"
+_PACKAGE = Path(__file__).resolve().parent
+#: The wheel's copy when there is one, else the checkout's top-level folder.
+ASSETS_DIR = _PACKAGE / "assets" if (_PACKAGE / "assets").is_dir() else _PACKAGE.parent / "assets"
 
 
 def asset(*parts: str) -> Path:

@@ -13,7 +13,7 @@
 
 The agent drives deterministically. The env options the model was trained with travel with it: a
 model saved by :func:`save_model` carries its ``vtg_env_options``; otherwise the camera size is read
-from its observation space. ``reset(env)`` checks the model's observation and action spaces against
+from its observation space. ``reset(episode)`` checks the model's observation and action spaces against
 the env's and raises ValueError naming every key that differs. A model trained on an earlier, shorter
 ``state`` vector (features are only ever appended, ``vtg_gym.envs.state_obs``) is fed the first
 features it knows, with a note. A model whose action space is the 2-d ``[steer, accel]`` box
@@ -33,6 +33,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
+from vtg_gym.agent import EpisodeDescription
 from vtg_gym.wrappers.steer_accel import is_accel_space, to_pedals
 
 #: SB3 algorithms by name (a literal table: a new one is one line).
@@ -212,7 +213,9 @@ class SB3Agent:
             h, w = (shape[1], shape[2]) if shape[0] == 3 else (shape[0], shape[1])
             self.env_options["camera"] = {"height": int(h), "width": int(w)}
 
-    def reset(self, env: gym.Env) -> None:  # noqa: D102
+    def reset(self, episode: EpisodeDescription | gym.Env) -> None:
+        """Check that the model fits ``episode``'s spaces (a description's, or, the older call, an env's)."""
+        env = episode  # both carry the observation and action spaces, all this agent needs
         take = _state_prefix(self.observation_space, env.observation_space)
         if take is not None and take != self._take:
             print(f"SB3 model {self.path} was trained on the first {take} of the env's "

@@ -6,8 +6,9 @@
 * ``ControlAgent``: an end-to-end control model (CILRS, CILRS++) maps the image, the speed and the
   command to steer, throttle and brake directly.
 
-They see only the observation (image, speed, command, odometry) and, at reset, which vehicle they
-drive (the public spec: the tracker needs its wheelbase and steering range), never the route.
+They see only the observation (image, speed, command, odometry) and, at reset, the episode's
+description (``vtg_gym.agent.EpisodeDescription``: the vehicle's public spec, whose wheelbase and
+steering range the tracker needs, and the control period), never the route or the env.
 
     python -m vtg_gym.benchmark --agent vtgnet --agent-kwargs '{"checkpoint": "runs/vtgnet/best.pt"}'
     python -m vtg_gym.benchmark --agent cilrs --agent-kwargs '{"checkpoint": "runs/cilrs_pp/best.pt"}'
@@ -26,6 +27,7 @@ from agents.driving.planner import planner_for
 from agents.registry import get as get_model
 from agents.release import released
 from agents.train.checkpoint import load_model
+from vtg_gym.agent import EpisodeDescription, describe
 
 
 class TrajectoryAgent:
@@ -68,15 +70,17 @@ class TrajectoryAgent:
         self.last_attention: np.ndarray | None = None
         self.last_uncertainty: float | None = None
 
-    def reset(self, env: Any) -> None:
-        spec = env.unwrapped.vehicle_spec
-        self.tracker = TrajectoryTracker(spec, gains_for(spec), dt_s=env.unwrapped.config.dt)
-        self.yaw_rate = YawRate(env.unwrapped.config.dt)
+    def reset(self, episode: EpisodeDescription | Any) -> None:
+        """Start an episode: the tracker for ``episode``'s vehicle and control period (the older call,
+        ``reset(env)``, is accepted too); the planner forgets its history."""
+        desc = describe(episode)
+        self.tracker = TrajectoryTracker(desc.vehicle, gains_for(desc.vehicle), dt_s=desc.dt_s)
+        self.yaw_rate = YawRate(desc.dt_s)
         self.planner.reset()
 
     def act(self, obs: dict[str, Any], info: dict[str, Any]) -> np.ndarray:
         if self.tracker is None:
-            raise RuntimeError("call reset(env) before act()")
+            raise RuntimeError("call reset(episode) before act()")
         x, y, yaw = (float(v) for v in obs["odometry"])
         speed = float(np.asarray(obs["speed"]).reshape(-1)[0])
         out = self.planner.step(obs["image"], x, y, yaw, speed, int(obs["command"]))
@@ -123,8 +127,8 @@ class ControlAgent:
         cfg = self.model.config
         self.size = (cfg.input_height, cfg.input_width)
 
-    def reset(self, env: Any) -> None:
-        pass
+    def reset(self, episode: EpisodeDescription | Any) -> None:
+        """Nothing to set up: the model maps each frame to controls by itself."""
 
     @torch.no_grad()
     def act(self, obs: dict[str, Any], info: dict[str, Any]) -> np.ndarray:

@@ -16,6 +16,7 @@ from typing import Any
 import numpy as np
 
 from agents.closed_loop.tracker import TrajectoryTracker, YawRate, gains_for
+from vtg_gym.agent import EpisodeDescription, describe
 from vtg_gym.expert import ExpertAgent
 
 
@@ -23,23 +24,25 @@ class ExpertPlanAgent:
     """Track the expert's plan with the per-vehicle tracker. ``last_plan`` is the latest plan [22, 3]."""
 
     needs_camera = False
+    needs_privileged = True
 
     def __init__(self, **expert_options: Any):
         self.expert = ExpertAgent(**expert_options)
         self.tracker: TrajectoryTracker | None = None
         self.last_plan: np.ndarray | None = None
 
-    def reset(self, env: Any) -> None:
-        self.expert.reset(env)
-        spec = env.unwrapped.vehicle_spec
+    def reset(self, episode: EpisodeDescription | Any) -> None:
+        """Start an episode: ``episode`` is its description (or, the older call, the env)."""
+        self.expert.reset(episode)
+        desc = describe(episode)
         # the expert plans in this vehicle's own frame: no camera-mount shift
-        gains = dataclasses.replace(gains_for(spec), plan_origin_m=0.0)
-        self.tracker = TrajectoryTracker(spec, gains, dt_s=env.unwrapped.config.dt)
-        self.yaw_rate = YawRate(env.unwrapped.config.dt)
+        gains = dataclasses.replace(gains_for(desc.vehicle), plan_origin_m=0.0)
+        self.tracker = TrajectoryTracker(desc.vehicle, gains, dt_s=desc.dt_s)
+        self.yaw_rate = YawRate(desc.dt_s)
 
     def act(self, obs: dict[str, Any], info: dict[str, Any]) -> np.ndarray:
         if self.tracker is None:
-            raise RuntimeError("call reset(env) before act()")
+            raise RuntimeError("call reset(episode) before act()")
         self.expert.act(obs, info)
         self.last_plan = self.expert.plan()
         speed = float(np.asarray(obs["speed"]).reshape(-1)[0])

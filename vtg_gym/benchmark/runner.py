@@ -24,7 +24,7 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
-from vtg_gym.agent import Agent, agent_spec, make_agent
+from vtg_gym.agent import Agent, EpisodeDescription, agent_spec, make_agent, needs_privileged
 from vtg_gym.benchmark.metrics import aggregate, format_table
 from vtg_gym.jobs.recording import EpisodeRecorder, RecordConfig
 from vtg_gym.benchmark.tasks import TASKS, BenchmarkEpisode, task_episodes
@@ -113,10 +113,11 @@ def _atomic_json(path: Path, doc: Any) -> None:
 def start_episode(envs: EnvCache, agent: Agent, cfg: BenchmarkConfig, ep: BenchmarkEpisode, render: bool = False):
     """The env of ``ep`` (from ``envs``, built with the task's and the agent's options; ``render``: with
     ``render_mode="rgb_array"``, for videos), reset to the episode's seed and weather, and the agent
-    reset on it: ``(env, obs, info)``."""
+    reset with its description: ``(env, obs, info)``."""
     s = ep.spec
     options = {k: v for k, v in dict(getattr(agent, "env_options", None) or {}).items() if k not in TASK_KEYS}
     options.setdefault("camera_enabled", bool(agent.needs_camera))
+    options.setdefault("privileged_info", needs_privileged(agent))
     if render:
         options["render_mode"] = "rgb_array"
     if cfg.route_length_m:
@@ -124,7 +125,7 @@ def start_episode(envs: EnvCache, agent: Agent, cfg: BenchmarkConfig, ep: Benchm
     # The weather is chosen per reset, so one env serves every weather of a task.
     env = envs.get(cfg.noise, town=s.town, vehicle=s.vehicle, traffic=s.traffic, **options)
     obs, info = env.reset(seed=s.seed, options={"weather": s.weather})
-    agent.reset(env)
+    agent.reset(EpisodeDescription.of(env))
     return env, obs, info
 
 

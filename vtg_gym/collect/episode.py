@@ -19,7 +19,7 @@ from typing import Any, Callable
 
 import numpy as np
 
-from vtg_gym.agent import Agent, make_agent
+from vtg_gym.agent import Agent, EpisodeDescription, make_agent, needs_privileged
 from vtg_gym.jobs.envs import EnvCache
 from vtg_gym.collect.plan import CollectConfig, EpisodeSpec
 from vtg_gym.dataset.store import episode_path, write_episode
@@ -73,12 +73,15 @@ def drive(env, agent: Agent, seed: int, record_images: bool = True, weather: str
           ) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray], dict[str, Any]]:
     """Run one episode from ``env.reset(seed=seed)`` (in ``weather`` if given); return (steps, final
     observation, last info). ``labeller`` (default: ``agent`` itself) gives the labels; a labeller
-    with a ``plan()`` method (the expert) also gives the trajectory label ``expert_plan``.
+    with a ``plan()`` method (the expert) also gives the trajectory label ``expert_plan``. Both are
+    reset with the episode's :class:`~vtg_gym.agent.EpisodeDescription`; an agent with
+    ``needs_privileged`` needs ``env`` made with ``privileged_info=True``.
     ``on_frame(env, obs, info)`` (a video recorder) sees the reset and every step; it only reads."""
     obs, info = env.reset(seed=seed, options={"weather": weather} if weather else None)
-    agent.reset(env)
+    episode = EpisodeDescription.of(env)
+    agent.reset(episode)
     if labeller is not None and labeller is not agent:
-        labeller.reset(env)
+        labeller.reset(episode)
     else:
         labeller = agent
     if on_frame is not None:
@@ -144,7 +147,8 @@ def record_episode(spec: EpisodeSpec, setup: tuple[str, CollectConfig, RecordCon
     # The weather is chosen per reset, so one env serves every weather of a town/vehicle/traffic.
     env = state.envs.get(cfg.noise_config, town=spec.town, vehicle=spec.vehicle, traffic=spec.traffic,
                          camera={"height": h, "width": w}, route_length_m=tuple(cfg.route_length_m),
-                         camera_enabled=True, **({"render_mode": "rgb_array"} if record.enabled else {}))
+                         camera_enabled=True, privileged_info=any(map(needs_privileged, (state.agent, state.labeller))),
+                         **({"render_mode": "rgb_array"} if record.enabled else {}))
     t0 = time.perf_counter()
     recorder = EpisodeRecorder(video_path(out, spec.episode_id), env.metadata["render_fps"]) if record.enabled else None
     on_frame = None if recorder is None else (lambda e, o, i: recorder.frame(e, o, i, state.agent))

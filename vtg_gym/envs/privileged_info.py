@@ -124,14 +124,15 @@ def state_from_info(data: dict[str, Any]):
     ego = VehicleState(np.asarray(data["ego_position"]), np.asarray(data["ego_rotation"]), data["ego_yaw"],
                        data["ego_speed"], np.asarray(data["ego_velocity"]), data["ego_yaw_rate"], data["ego_roll"],
                        data["ego_pitch"])
-    starts, path_xy = data["obstacles_path_start"], data["obstacles_path_xy"]
+    # Plain Python lists first (one C call per array): the same float64 values, no numpy scalar per number.
+    lists = {k: np.asarray(data[f"obstacles_{k}"]).tolist()
+             for k in ("kind", "position", "yaw", "velocity", "length", "width", "path_xy", "path_start")}
+    starts, path_xy = lists["path_start"], lists["path_xy"]
     obstacles = [
-        Obstacle(CollisionClass(int(kind)), (float(p[0]), float(p[1])), float(yaw), (float(v[0]), float(v[1])),
-                 float(length), float(width),
-                 tuple((float(x), float(y)) for x, y in path_xy[starts[i]:starts[i + 1]]))
+        Obstacle(CollisionClass(kind), (p[0], p[1]), yaw, (v[0], v[1]), length, width,
+                 tuple(map(tuple, path_xy[starts[i]:starts[i + 1]])))
         for i, (kind, p, yaw, v, length, width) in enumerate(zip(
-            data["obstacles_kind"], data["obstacles_position"], data["obstacles_yaw"], data["obstacles_velocity"],
-            data["obstacles_length"], data["obstacles_width"]))
+            lists["kind"], lists["position"], lists["yaw"], lists["velocity"], lists["length"], lists["width"]))
     ]
     config = _config(data["town"], data["vehicle"], data["control_hz"], data["physics_hz"], data["target_speed_kmh"])
     return PrivilegedState(route_from_info(data), ego, data["route_progress_m"], get_vehicle_spec(data["vehicle"]),

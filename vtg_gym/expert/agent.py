@@ -8,6 +8,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
+from vtg_gym.agent import EpisodeDescription
 from vtg_gym.envs.privileged_info import PRIVILEGED_KEY, route_key, state_from_info
 from vtg_gym.expert.config import ExpertConfig
 from vtg_gym.expert.conflicts import corridor_hits, yield_limit
@@ -43,12 +44,14 @@ class ExpertAgent:
     """Privileged autopilot: pure pursuit on the lane centre, PI speed control, curve slow-down,
     car following and stopping for pedestrians and vehicles in its path (see ``vtg_gym.expert``).
 
-    It reads ``env.unwrapped.privileged()`` after ``reset(env)``, or, as a function of ``(obs, info)``,
-    ``info["privileged"]`` of an env made with ``privileged_info=True`` (any process, any wrappers: the two
-    give the same actions). ``act`` ignores the observation, so it does not need the camera. ``ExpertAgent(**options)`` takes the fields of :class:`ExpertConfig` (or ``config=``).
+    It is a function of ``(obs, info)``: it reads ``info["privileged"]`` of an env made with
+    ``privileged_info=True`` (``needs_privileged``; any process, any wrappers). The older call
+    ``reset(env)`` still works in-process: it then reads ``env.unwrapped.privileged()`` (the two give
+    the same actions). ``act`` ignores the observation, so it does not need the camera. ``ExpertAgent(**options)`` takes the fields of :class:`ExpertConfig` (or ``config=``).
     """
 
     needs_camera = False
+    needs_privileged = True
 
     def __init__(self, config: ExpertConfig | None = None, **options: Any):
         self.config = config_or_options(ExpertConfig, config, options, "ExpertAgent")
@@ -63,16 +66,22 @@ class ExpertAgent:
         self.last: ExpertDecision | None = None
         self._last_state = None
 
-    def reset(self, env: gym.Env | None = None) -> None:
-        """Start an episode. ``reset(env)`` (after ``env.reset()``): read ``env.unwrapped.privileged()``
-        from now on. ``reset()``: forget the episode; ``act(obs, info)`` then reads ``info["privileged"]``
-        (an env made with ``privileged_info=True``) and notices new episodes by itself."""
+    def reset(self, episode: EpisodeDescription | gym.Env | None = None) -> None:
+        """Start an episode (after ``env.reset()``). ``reset(description)`` or ``reset()``: ``act(obs,
+        info)`` reads ``info["privileged"]`` (an env made with ``privileged_info=True``) and notices new
+        episodes by itself. ``reset(env)`` (the older, in-process call): read ``env.unwrapped.privileged()``
+        from now on."""
         self._env = None
         self._episode = None
-        if env is None:
-            self._route = None
+        self._route = None
+        if episode is None:
             return
-        base = env.unwrapped
+        if isinstance(episode, EpisodeDescription):
+            if not episode.privileged_info:
+                raise ValueError("the expert reads info['privileged']: make its env with privileged_info=True "
+                                 "(the benchmark and the collector do so for agents with needs_privileged)")
+            return
+        base = episode.unwrapped
         if not hasattr(base, "privileged"):
             raise TypeError(f"the expert needs a vtg_gym driving env with privileged(), got {type(base).__name__}")
         self._env = base

@@ -1,6 +1,6 @@
 """Weather: five named presets (``presets``) and the image-space effects that turn a rendered frame into
 the observation under one of them (``effects.WeatherRenderer``): sky, wet road, fog from depth, sun,
-rain on the lens and a colour grade. ``stats`` measures images; ``contact_sheet`` pictures them all.
+rain on the lens and a colour grade. ``stats`` measures images; ``vtg_gym.tools.weather_contact_sheet`` pictures them all.
 """
 
 from vtg_gym.weather.effects import WeatherRenderer

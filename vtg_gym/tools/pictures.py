@@ -1,7 +1,7 @@
 """Write PNGs that show the world: each town from above with a planned route drawn on it, and the
 front camera's and a chase camera's view at the start of that route.
 
-    python -m vtg_gym.pictures --out pictures [--towns Town01 Town02] [--seed 0]
+    python -m vtg_gym.tools.pictures --out pictures [--towns Town01 Town02] [--seed 0]
 """
 
 from __future__ import annotations

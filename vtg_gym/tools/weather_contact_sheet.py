@@ -1,7 +1,7 @@
 """A contact sheet of the five weathers: the same front-camera viewpoint under every weather, one row per
 town, as the env's observations (``obs["image"]``).
 
-    python -m vtg_gym.weather.contact_sheet --out pictures [--seed 3] [--steps 25] [--sizes 88x200 264x600]
+    python -m vtg_gym.tools.weather_contact_sheet --out pictures [--seed 3] [--steps 25] [--sizes 88x200 264x600]
         [--traffic dynamic]
 
 For each camera size it writes ``weather_contact_sheet_<H>x<W>[_<traffic>].png``. The weather does not touch the

@@ -6,7 +6,7 @@
 4. run the AddNoise benchmark for the expert (one episode per weather and task: the paper's Table IV layout);
 5. write pictures of the world.
 
-    python -m vtg_gym.demo [--out demo_out] [--workers 2]
+    python -m vtg_gym.tools.demo [--out demo_out] [--workers 2]
 
 Each step is one of the suite's own commands (printed before it runs), so every step can be rerun,
 resumed or scaled up on its own; rerunning the demo resumes what is already done.
@@ -44,7 +44,7 @@ def main(argv: list[str] | None = None) -> int:
          "--out", str(model / "eval")])
     run(["python", "-m", "vtg_gym.benchmark", "--agent", "expert", "--episodes-per-task", "5",
          "--route-length", "120", "200", "--workers", workers, "--out", str(out / "benchmark")])
-    run(["python", "-m", "vtg_gym.pictures", "--out", str(out / "pictures")])
+    run(["python", "-m", "vtg_gym.tools.pictures", "--out", str(out / "pictures")])
     print(f"\ndemo finished in {time.perf_counter() - t0:.0f} s; outputs in {out}/: data/ (dataset), vtgnet/ "
           "(checkpoints, eval/), benchmark/ (results.json, episodes.csv), pictures/")
     return 0

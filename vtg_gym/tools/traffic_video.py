@@ -2,7 +2,7 @@
 beside a chase view), driven by a small privileged demo driver that follows the route and slows for
 vehicles and pedestrians ahead (not the project's expert; just enough to show the traffic).
 
-    python -m vtg_gym.traffic.video --out DIR [--town Town01] [--seed 0] [--steps 450] [--density 0.7]
+    python -m vtg_gym.tools.traffic_video --out DIR [--town Town01] [--seed 0] [--steps 450] [--density 0.7]
                                     [--ego-crossings-per-min 6]
 
 Writes ``DIR/<town>_dynamic.gif``, every ``--png-every``-th frame as ``DIR/<town>_frame_NNNN.png`` (and
