@@ -92,3 +92,12 @@ def test_the_expert_told_of_an_env_without_privileged_info_says_how_to_make_one(
     with pytest.raises(ValueError, match="privileged_info=True"):
         ExpertAgent().reset(EpisodeDescription.of(env))
     env.close()
+
+
+def test_bench_privileged_info_prints_its_ratio():
+    import subprocess
+    import sys
+
+    out = subprocess.run([sys.executable, "-m", "experiments.bench_privileged_info", "--episodes", "1", "--rounds", "1",
+                          "--route-length", "60", "90"], capture_output=True, text=True, check=True).stdout
+    assert "actions identical" in out and "info / env steps/s:" in out, out
