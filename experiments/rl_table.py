@@ -20,6 +20,7 @@ import json
 import sys
 from pathlib import Path
 
+from experiments.kept_rows import kept_rows
 from experiments.paths import portable
 from experiments.table4 import render, run_row
 from vtg_gym.benchmark.runner import BenchmarkConfig
@@ -122,24 +123,6 @@ def plot_curves(rows: dict[str, Path], path: Path) -> bool:
     return True
 
 
-def kept_rows(out: Path, given: dict[str, Path], episodes_per_task: int) -> list[str]:
-    """``--keep``: the rows of ``OUT/table.md`` (in its order) that have results in ``OUT/LABEL`` and
-    are not given again."""
-    table = out / "table.md"
-    if not table.exists():
-        return []
-    labels = []
-    for line in table.read_text().splitlines():
-        label = line.split("|")[1].strip() if line.startswith("| ") else ""
-        if label and label not in labels and label not in given and (out / label / "results.json").is_file():
-            labels.append(label)
-    for label in labels:
-        n = json.loads((out / label / "run.json").read_text()).get("episodes_per_task")
-        if n != episodes_per_task:
-            raise ValueError(f"--keep: row {label!r} in {out} has {n} episodes per task, not {episodes_per_task}")
-    return labels
-
-
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="python -m experiments.rl_table", description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -161,14 +144,14 @@ def main(argv: list[str] | None = None) -> int:
         rows = parse_rows(args.row)
         if args.episodes_per_task < 1:
             raise ValueError(f"--episodes-per-task must be >= 1, got {args.episodes_per_task}")
-        kept = kept_rows(out, rows, args.episodes_per_task) if args.keep else []
+        kept = kept_rows(out, "table.md", rows, args.episodes_per_task) if args.keep else []
     except ValueError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
     results, walls, costs = {}, {}, {}
     for label in kept:
         results[label] = json.loads((out / label / "results.json").read_text())
-        walls[label] = 0.0
+        walls[label] = None
         costs[label] = json.loads((out / label / "run.json").read_text()).get("training_cost", {"trainer": "?"})
     for label, path in rows.items():
         cfg = BenchmarkConfig(agent="sb3", agent_kwargs={"path": str(path)}, tasks=tuple(args.tasks),

@@ -18,13 +18,14 @@ import sys
 import time
 from pathlib import Path
 
+from experiments.kept_rows import kept_rows, table_order
 from experiments.paths import portable
 from vtg_gym.benchmark.metrics import format_table
 from vtg_gym.benchmark.runner import BenchmarkConfig, run_benchmark
 from vtg_gym.benchmark.paper import COLUMNS, PAPER_TABLE4, column_title, grid_markdown
 from vtg_gym.benchmark.tasks import TASKS
 
-def render(results: dict[str, dict], walls: dict[str, float], episodes: int) -> str:
+def render(results: dict[str, dict], walls: dict[str, float | None], episodes: int) -> str:
     head = "| agent | " + " | ".join(column_title(t) for t in COLUMNS) + " |"
     rule = "|---" * (len(COLUMNS) + 1) + "|"
     lines = [f"# Table IV: AddNoise benchmark, success % [95% CI], {episodes} episodes per task", "",
@@ -47,8 +48,9 @@ def render(results: dict[str, dict], walls: dict[str, float], episodes: int) -> 
             lines.append(f"| {agent} | {t} | {100 * r['success_rate']:.1f} | {100 * r['route_completion']:.1f} | "
                          f"{c['static']} | {c['vehicle']} | {c['pedestrian']} | {r['timeouts']} | "
                          f"{r.get('off_route', 0)} |")
-    lines += ["", "Wall time of each agent's grid run (this invocation; 0 when every episode was already done): "
-              + ", ".join(f"{a} {w / 60:.1f} min" for a, w in walls.items()), ""]
+    lines += ["", "Wall time of each agent's grid run (this invocation; 0 when every episode was already done; "
+              "kept: a row kept from an earlier run by --keep): "
+              + ", ".join(f"{a} kept" if w is None else f"{a} {w / 60:.1f} min" for a, w in walls.items()), ""]
     return "\n".join(lines)
 
 
@@ -90,17 +92,25 @@ def main(argv: list[str] | None = None) -> int:
                    help="a checkpoint for agent NAME instead of its released one (repeatable)")
     p.add_argument("--runs", default="runs/table4", help="benchmark run directories (one per agent)")
     p.add_argument("--out", default="experiments/results/table4", help="where table4.md and the results go")
+    p.add_argument("--keep", action="store_true",
+                   help="keep the rows already in OUT's table4.md that are not run again, from their committed "
+                        "results.json and run.json (rows whose checkpoints this machine lacks), in the table's order")
     p.add_argument("--quiet", action="store_true", help="no progress bars")
     args = p.parse_args(argv)
+    out = Path(args.out)
     try:
         checkpoints = parse_checkpoints(args.checkpoint)
         if args.episodes_per_task < 1:
             raise ValueError(f"--episodes-per-task must be >= 1, got {args.episodes_per_task}")
+        kept = kept_rows(out, "table4.md", args.agents, args.episodes_per_task) if args.keep else []
     except ValueError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
-    out = Path(args.out)
-    results, walls = {}, {}
+    results: dict[str, dict] = {}
+    walls: dict[str, float | None] = {}
+    for label in kept:
+        results[label] = json.loads((out / label / "results.json").read_text())
+        walls[label] = None
     for agent in args.agents:
         kwargs = {"checkpoint": checkpoints[agent]} if agent in checkpoints else {}
         cfg = BenchmarkConfig(agent=agent, agent_kwargs=kwargs, tasks=tuple(TASKS),
@@ -115,7 +125,9 @@ def main(argv: list[str] | None = None) -> int:
             doc["agent_kwargs"]["checkpoint"] = portable(doc["agent_kwargs"]["checkpoint"])
         (out / agent / "run.json").write_text(json.dumps(
             {"benchmark": doc, "wall_s_this_invocation": round(walls[agent], 1)}, indent=2))
-    text = render(results, walls, args.episodes_per_task)
+    order = table_order(out, "table4.md", list(results)) if args.keep else list(results)
+    results = {label: results[label] for label in order}
+    text = render(results, {label: walls[label] for label in order}, args.episodes_per_task)
     (out / "table4.md").write_text(text)
     print(text)
     return 0

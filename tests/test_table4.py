@@ -1,6 +1,7 @@
 """experiments/table4.py on a tiny run: the table in the paper's layout, the paper's rows, the copies."""
 
 import json
+import shutil
 
 from experiments.table4 import COLUMNS, PAPER_TABLE4, main
 
@@ -29,3 +30,30 @@ def test_table4_on_a_tiny_expert_run(tmp_path, capsys):
 def test_bad_checkpoint_option(capsys):
     assert main(["--checkpoint", "vtgnet"]) == 2
     assert "NAME=PATH" in capsys.readouterr().err
+
+
+def test_keep_holds_the_earlier_rows_in_their_place_and_refuses_another_episode_count(tmp_path):
+    out, runs = tmp_path / "table4", tmp_path / "runs"
+    args = ["--episodes-per-task", "1", "--workers", "1", "--runs", str(runs), "--out", str(out), "--quiet"]
+    assert main(["--agents", "expert", *args]) == 0
+    # an earlier row whose model this machine lacks: only its committed results are left, above the expert
+    shutil.copytree(out / "expert", out / "old_row")
+    text = (out / "table4.md").read_text()
+    expert_row = next(line for line in text.splitlines() if line.startswith("| expert |"))
+    (out / "table4.md").write_text(text.replace(expert_row, expert_row.replace("| expert |", "| old_row |")
+                                                + "\n" + expert_row, 1))
+    assert main(["--agents", "expert", "--keep", *args]) == 0
+    rows = [line.split("|")[1].strip() for line in (out / "table4.md").read_text().splitlines()
+            if line.startswith(("| old_row |", "| expert |"))]
+    assert rows[:2] == ["old_row", "expert"]  # the grid, in the table's order
+    assert "old_row kept" in (out / "table4.md").read_text()
+    # without --keep the table holds only what ran
+    assert main(["--agents", "expert", *args]) == 0
+    assert "| old_row |" not in (out / "table4.md").read_text()
+    # a kept row of another episode count would mix two grids in one table
+    (out / "table4.md").write_text(text.replace(expert_row, expert_row.replace("| expert |", "| old_row |")
+                                                + "\n" + expert_row, 1))
+    run = json.loads((out / "old_row" / "run.json").read_text())
+    run["benchmark"]["episodes_per_task"] = 60
+    (out / "old_row" / "run.json").write_text(json.dumps(run))
+    assert main(["--agents", "expert", "--keep", *args]) == 2
