@@ -14,7 +14,7 @@ from vtg_gym.sb3_agent import SB3Agent
 @pytest.fixture
 def short_routes(monkeypatch):
     """Short routes (60-100 m), so that a few hundred steps are several whole episodes."""
-    monkeypatch.setattr(ti, "POLICY_ENV_OPTIONS", {"observation": "state", "route_length_m": (60.0, 100.0)})
+    monkeypatch.setattr(ti, "BASE_ENV_OPTIONS", {"route_length_m": (60.0, 100.0)})
 
 
 def _demos(path):
@@ -75,9 +75,54 @@ def test_bc_reuses_its_demonstrations_on_resume_and_refuses_a_used_out(tmp_path,
     assert json.loads((out / "result.json").read_text())["expert_labels"] == result["expert_labels"]
 
 
+def test_camera_bc_learns_from_the_image_speed_and_command_with_the_experts_labels(tmp_path, short_routes):
+    import gymnasium as gym
+
+    import vtg_gym  # noqa: F401  (registers the envs)
+    from vtg_gym.agent import EpisodeDescription
+
+    out = tmp_path / "bc_camera"
+    args = ["--out", str(out), "--method", "bc", "--observation", "camera", "--camera-height", "44",
+            "--camera-width", "100", "--expert-steps", "150", "--epochs", "1", "--batch-size", "64", "--n-envs", "1"]
+    ti.main(args)
+    result = json.loads((out / "result.json").read_text())
+    # imitation cannot serialize Dict observations: ours are saved so that a resume reuses them
+    files = sorted((p.name, p.stat().st_mtime_ns) for p in (out / "demos").iterdir())
+    assert files and all(name.endswith(".npz") for name, _ in files)
+    ti.main(args + ["--resume"])
+    assert sorted((p.name, p.stat().st_mtime_ns) for p in (out / "demos").iterdir()) == files
+    assert json.loads((out / "result.json").read_text())["expert_labels"] == result["expert_labels"]
+    assert result["env_options"]["observation"] == "camera"
+    assert result["env_options"]["camera"] == {"height": 44, "width": 100}
+    from agents.rl import demos as saved
+
+    demos = saved.load(out / "demos")
+    image = demos[0].obs.get("image")
+    assert image.shape[1:] == (3, 44, 100) and image.dtype == np.uint8  # channels-first
+    assert image.std() > 1, "the camera was rendered"
+    assert len(image) == len(demos[0].acts) + 1
+    intended = np.stack([i["action_intended"] for t in demos for i in t.infos])
+    np.testing.assert_array_equal(np.concatenate([t.acts for t in demos]), intended)
+    # the policy drives a camera env of that size through --agent sb3
+    agent = SB3Agent(str(out / "policy.pt"))
+    assert agent.needs_camera and agent.env_options == {"camera": {"height": 44, "width": 100}}  # the env's default obs
+    env = gym.make("vtg_gym/Drive-v0", **agent.env_options, route_length_m=(60.0, 100.0))
+    try:
+        obs, info = env.reset(seed=0)
+        agent.reset(EpisodeDescription.of(env))
+        action = agent.act(obs, info)
+        assert action.shape == (3,) and env.action_space.contains(action.astype(np.float32))
+    finally:
+        env.close()
+
+
 def test_bad_options_are_clear():
     with pytest.raises(ValueError, match="--rounds must be >= 1"):
         ti.ILConfig(out="x", rounds=0)
+    with pytest.raises(ValueError, match="array observations"):
+        ti.ILConfig(out="x", method="dagger", observation="camera")
+    with pytest.raises(ValueError, match=">= 36"):
+        ti.ILConfig(out="x", method="bc", observation="camera", camera_height=24)
     with pytest.raises(ValueError, match="valid: TrainingConditions-Empty"):
         ti.ILConfig(out="x", task="Nowhere")
     with pytest.raises(ValueError, match="at least --rounds"):

@@ -1,8 +1,11 @@
 """Train imitation-library BC or DAgger on a benchmark task, labelled by the expert:
 ``python -m agents.rl.train_imitation --method dagger --out runs/dagger_state``.
 
-Both learn a policy of the ``state`` observation (imitation 1.0.1's DAgger collector takes array
-observations only; camera BC goes through a Minari dataset, see ``vtg_gym.dataset.minari_labels``).
+Both learn a policy of the ``state`` observation by default. ``--observation camera`` (BC only) learns
+from the camera observation instead (the image, speed and command: SB3's ``MultiInputPolicy``, a NatureCNN
+over the image; ``--camera-height``/``--camera-width`` set its size): imitation 1.0.1's DAgger collector
+takes array observations only, so camera DAgger is refused with that reason. Camera BC from a collected
+dataset goes through a Minari export instead, see ``vtg_gym.dataset.minari_labels``.
 The envs are the task's behind AddNoise (the benchmark's 5 s period) with ``privileged_info=True``,
 in a ``SubprocVecEnv``: the expert labels from each step's ``info["privileged"]``
 (:class:`vtg_gym.expert.sb3.ExpertPolicy` over :class:`~vtg_gym.expert.sb3.LatestInfos`). Every label
@@ -40,13 +43,12 @@ from agents.rl.envs import TaskEnv
 from vtg_gym.benchmark.tasks import TASKS
 from vtg_gym.outcome import Outcome
 
-#: The env options of the learned policy (what the benchmark builds for it; no privileged info).
-POLICY_ENV_OPTIONS = {"observation": "state"}
 
 
 @dataclass
 class ILConfig:
-    """Train imitation BC or DAgger (expert labels) on the state observation of one benchmark task."""
+    """Train imitation BC or DAgger (expert labels) on the state (or, BC only, camera) observation of one
+    benchmark task."""
 
     out: str
     """Run directory: policy.pt, result.json, config.json, demos/ or dagger/."""
@@ -65,7 +67,14 @@ class ILConfig:
     lr: float = 1e-3
     """Adam learning rate of BC."""
     net_arch: tuple[int, ...] = (256, 256)
-    """Hidden layer widths of the policy MLP."""
+    """Hidden layer widths of the policy MLP (after the image's CNN with --observation camera)."""
+    observation: Literal["state", "camera"] = "state"
+    """The policy's observation: state, the kinematic feature vector; camera, the image, speed and command
+    (BC only: imitation 1.0.1's DAgger takes array observations)."""
+    camera_height: int = 88
+    """Camera image height with --observation camera [px]."""
+    camera_width: int = 200
+    """Camera image width with --observation camera [px]."""
     n_envs: int = 2
     """Parallel envs (SubprocVecEnv, one process each)."""
     action: Literal["pedals", "accel"] = "pedals"
@@ -91,19 +100,39 @@ class ILConfig:
                 raise ValueError(f"--{name.replace('_', '-')} must be >= 1, got {getattr(self, name)}")
         if not self.net_arch or min(self.net_arch) < 1:
             raise ValueError(f"--net-arch needs positive layer widths, got {self.net_arch}")
+        if self.method == "dagger" and self.observation != "state":
+            raise ValueError(f"--method dagger takes --observation state only: imitation 1.0.1's DAgger collector "
+                             f"asserts array observations, and {self.observation!r} is a Dict (use --method bc)")
+        if self.observation == "camera" and min(self.camera_height, self.camera_width) < 36:
+            raise ValueError(f"--camera-height and --camera-width must be >= 36 (the NatureCNN's smallest input), "
+                             f"got {self.camera_height}x{self.camera_width}")
         if self.method == "dagger" and self.expert_steps < self.rounds:
             raise ValueError(f"--expert-steps ({self.expert_steps}) must be at least --rounds ({self.rounds})")
 
 
+#: Env options of every policy's env besides its observation (empty: the task's own; tests shorten routes).
+BASE_ENV_OPTIONS: dict = {}
+
+
+def policy_env_options(cfg: ILConfig) -> dict:
+    """The env options of the learned policy: what the benchmark builds for it (no privileged info)."""
+    options = {**BASE_ENV_OPTIONS, "observation": cfg.observation}
+    if cfg.observation == "camera":
+        options["camera"] = {"height": cfg.camera_height, "width": cfg.camera_width}
+    return options
+
+
 def make_venv(cfg: ILConfig):
-    """The training VecEnv: the task's envs with ``privileged_info=True``, their infos kept for the expert."""
-    from stable_baselines3.common.vec_env import SubprocVecEnv
+    """The training VecEnv: the task's envs with ``privileged_info=True``, their infos kept for the expert;
+    camera images channels-first (SB3's ``VecTransposeImage``, as SB3's own algorithms wrap image envs)."""
+    from stable_baselines3.common.vec_env import SubprocVecEnv, VecTransposeImage
 
     from vtg_gym.expert.sb3 import LatestInfos
 
-    options = {**POLICY_ENV_OPTIONS, "privileged_info": True}
+    options = {**policy_env_options(cfg), "privileged_info": True}
     venv = SubprocVecEnv([TaskEnv(cfg.task, options, cfg.noise, cfg.seed + i, cfg.action) for i in range(cfg.n_envs)])
-    return LatestInfos(venv)
+    venv = LatestInfos(venv)
+    return VecTransposeImage(venv) if cfg.observation == "camera" else venv
 
 
 def logger(out: Path):
@@ -114,14 +143,16 @@ def logger(out: Path):
 
 
 def bc_trainer(cfg: ILConfig, venv, out: Path, demonstrations=None):
-    """imitation's ``BC`` with an MLP ``ActorCriticPolicy`` of ``cfg.net_arch``."""
+    """imitation's ``BC`` with an ``ActorCriticPolicy`` of ``cfg.net_arch`` (an MLP on the state; SB3's
+    ``MultiInputActorCriticPolicy`` on the camera: a NatureCNN over the image beside speed and command)."""
     from imitation.algorithms import bc
-    from stable_baselines3.common.policies import ActorCriticPolicy
+    from stable_baselines3.common.policies import ActorCriticPolicy, MultiInputActorCriticPolicy
     import torch
 
     torch.manual_seed(cfg.seed)
-    policy = ActorCriticPolicy(venv.observation_space, venv.action_space, lambda _: cfg.lr,
-                               net_arch=list(cfg.net_arch))
+    policy_class = ActorCriticPolicy if cfg.observation == "state" else MultiInputActorCriticPolicy
+    policy = policy_class(venv.observation_space, venv.action_space, lambda _: cfg.lr,
+                          net_arch=list(cfg.net_arch))
     return bc.BC(observation_space=venv.observation_space, action_space=venv.action_space, policy=policy,
                  demonstrations=demonstrations, batch_size=cfg.batch_size, rng=np.random.default_rng(cfg.seed),
                  custom_logger=logger(out))
@@ -140,22 +171,23 @@ def drive_until(step, obs, labels_needed: int, n_envs: int) -> int:
 
 
 def train_bc(cfg: ILConfig, out: Path) -> dict:
-    from imitation.data import rollout, serialize
+    from imitation.data import rollout
 
+    from agents.rl import demos
     from vtg_gym.expert.sb3 import ExpertPolicy
 
     venv = make_venv(cfg)
     try:
         demos_dir = out / "demos"
         if cfg.resume and demos_dir.exists():
-            trajs = list(serialize.load(demos_dir))
+            trajs = demos.load(demos_dir)
             print(f"bc: {sum(len(t) for t in trajs)} expert steps from {demos_dir}")
         else:
             venv.seed(cfg.seed)
             trajs = rollout.generate_trajectories(ExpertPolicy(venv), venv,
                                                   rollout.make_sample_until(min_timesteps=cfg.expert_steps),
                                                   rng=np.random.default_rng(cfg.seed))
-            serialize.save(demos_dir, trajs)
+            demos.save(demos_dir, trajs)
         labels = sum(len(t) for t in trajs)
         trainer = bc_trainer(cfg, venv, out, rollout.flatten_trajectories(trajs))
         trainer.train(n_epochs=cfg.epochs, progress_bar=False, log_interval=10**9)
@@ -239,7 +271,7 @@ def train(cfg: ILConfig) -> Path:
     t0 = time.time()
     result = (train_bc if cfg.method == "bc" else train_dagger)(cfg, out)
     result.update(method=cfg.method, task=cfg.task, action=cfg.action, wall_s=round(time.time() - t0, 1),
-                  env_options=POLICY_ENV_OPTIONS)
+                  env_options=policy_env_options(cfg))
     (out / "result.json").write_text(json.dumps(result, indent=2))
     print(f"{cfg.method} on {cfg.task}: {result['expert_labels']} expert labels in {result['wall_s']} s; "
           f"{out / 'policy.pt'}")
