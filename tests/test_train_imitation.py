@@ -75,37 +75,33 @@ def test_bc_reuses_its_demonstrations_on_resume_and_refuses_a_used_out(tmp_path,
     assert json.loads((out / "result.json").read_text())["expert_labels"] == result["expert_labels"]
 
 
-def test_camera_bc_learns_from_the_image_speed_and_command_with_the_experts_labels(tmp_path, short_routes):
+def _camera_demos_check(trajs, layout, expert_drove=True):
+    """The flat camera observations hold the rendered image; every label is the expert's intended action
+    where it drove, and mostly differs from what the learner drove where it did not."""
+    obs = np.concatenate([t.obs for t in trajs])
+    assert obs.shape[1:] == (layout.size,) and np.issubdtype(obs.dtype, np.floating)  # imitation reads back float64
+    image = obs[:, layout.image].reshape(-1, layout.height, layout.width, 3)
+    assert image.std() > 1 and image.min() >= 0 and image.max() <= 255, "the camera was rendered"
+    assert np.all(obs[:, layout.command].sum(axis=1) == 1), "the command is one-hot"
+    assert len(trajs[0].obs) == len(trajs[0].acts) + 1
+    intended = np.stack([i["action_intended"] for t in trajs for i in t.infos])
+    labels = np.concatenate([t.acts for t in trajs])
+    if expert_drove:
+        np.testing.assert_array_equal(labels, intended)
+    else:
+        assert np.mean(np.any(np.abs(labels - intended) > 1e-3, axis=1)) > 0.5
+
+
+def _drives_a_camera_env(policy_path, height, width):
+    """The policy drives a camera env of its size through --agent sb3, and refuses another size."""
     import gymnasium as gym
 
     import vtg_gym  # noqa: F401  (registers the envs)
     from vtg_gym.agent import EpisodeDescription
 
-    out = tmp_path / "bc_camera"
-    args = ["--out", str(out), "--method", "bc", "--observation", "camera", "--camera-height", "44",
-            "--camera-width", "100", "--expert-steps", "150", "--epochs", "1", "--batch-size", "64", "--n-envs", "1"]
-    ti.main(args)
-    result = json.loads((out / "result.json").read_text())
-    # imitation cannot serialize Dict observations: ours are saved so that a resume reuses them
-    files = sorted((p.name, p.stat().st_mtime_ns) for p in (out / "demos").iterdir())
-    assert files and all(name.endswith(".npz") for name, _ in files)
-    ti.main(args + ["--resume"])
-    assert sorted((p.name, p.stat().st_mtime_ns) for p in (out / "demos").iterdir()) == files
-    assert json.loads((out / "result.json").read_text())["expert_labels"] == result["expert_labels"]
-    assert result["env_options"]["observation"] == "camera"
-    assert result["env_options"]["camera"] == {"height": 44, "width": 100}
-    from agents.rl import demos as saved
-
-    demos = saved.load(out / "demos")
-    image = demos[0].obs.get("image")
-    assert image.shape[1:] == (3, 44, 100) and image.dtype == np.uint8  # channels-first
-    assert image.std() > 1, "the camera was rendered"
-    assert len(image) == len(demos[0].acts) + 1
-    intended = np.stack([i["action_intended"] for t in demos for i in t.infos])
-    np.testing.assert_array_equal(np.concatenate([t.acts for t in demos]), intended)
-    # the policy drives a camera env of that size through --agent sb3
-    agent = SB3Agent(str(out / "policy.pt"))
-    assert agent.needs_camera and agent.env_options == {"camera": {"height": 44, "width": 100}}  # the env's default obs
+    agent = SB3Agent(str(policy_path))
+    assert agent.needs_camera and agent.env_options == {"observation": "camera",
+                                                        "camera": {"height": height, "width": width}}
     env = gym.make("vtg_gym/Drive-v0", **agent.env_options, route_length_m=(60.0, 100.0))
     try:
         obs, info = env.reset(seed=0)
@@ -114,13 +110,53 @@ def test_camera_bc_learns_from_the_image_speed_and_command_with_the_experts_labe
         assert action.shape == (3,) and env.action_space.contains(action.astype(np.float32))
     finally:
         env.close()
+    other = gym.make("vtg_gym/Drive-v0", observation="camera", camera={"height": height + 4, "width": width})
+    try:
+        with pytest.raises(ValueError, match=f"trained on {height}x{width} camera images"):
+            agent.reset(EpisodeDescription.of(other))
+    finally:
+        other.close()
+
+
+def test_camera_bc_learns_from_the_flat_image_speed_and_command_with_the_experts_labels(tmp_path, short_routes):
+    from vtg_gym.wrappers.flat_camera import FlatCameraLayout
+
+    out = tmp_path / "bc_camera"
+    args = ["--out", str(out), "--method", "bc", "--observation", "camera", "--camera-height", "44",
+            "--camera-width", "100", "--expert-steps", "150", "--epochs", "1", "--batch-size", "64", "--n-envs", "1"]
+    ti.main(args)
+    result = json.loads((out / "result.json").read_text())
+    files = sorted((p.name, p.stat().st_mtime_ns) for p in (out / "demos").rglob("*"))
+    ti.main(args + ["--resume"])
+    assert sorted((p.name, p.stat().st_mtime_ns) for p in (out / "demos").rglob("*")) == files
+    assert json.loads((out / "result.json").read_text())["expert_labels"] == result["expert_labels"]
+    assert result["env_options"] == {"route_length_m": [60.0, 100.0], "observation": "camera",
+                                     "camera": {"height": 44, "width": 100}}
+    from agents.rl import demos
+
+    _camera_demos_check(demos.load(out / "demos"), FlatCameraLayout(44, 100))
+    _drives_a_camera_env(out / "policy.pt", 44, 100)
+
+
+@pytest.mark.slow
+def test_camera_dagger_trains_on_the_flat_camera_vector(tmp_path, short_routes):
+    from vtg_gym.wrappers.flat_camera import FlatCameraLayout
+
+    out = tmp_path / "dagger_camera"
+    ti.main(["--out", str(out), "--method", "dagger", "--observation", "camera", "--camera-height", "36",
+             "--camera-width", "48", "--expert-steps", "240", "--rounds", "2", "--epochs", "1", "--batch-size", "64",
+             "--n-envs", "1"])
+    result = json.loads((out / "result.json").read_text())
+    assert len(result["labels_per_round"]) == 2 and min(result["labels_per_round"]) >= 120
+    layout = FlatCameraLayout(36, 48)
+    for r in (0, 1):  # round 1 is driven by the learner; the expert labels both
+        _camera_demos_check(_demos(out / "dagger" / "demos" / f"round-00{r}"), layout, expert_drove=r == 0)
+    _drives_a_camera_env(out / "policy.pt", 36, 48)
 
 
 def test_bad_options_are_clear():
     with pytest.raises(ValueError, match="--rounds must be >= 1"):
         ti.ILConfig(out="x", rounds=0)
-    with pytest.raises(ValueError, match="array observations"):
-        ti.ILConfig(out="x", method="dagger", observation="camera")
     with pytest.raises(ValueError, match=">= 36"):
         ti.ILConfig(out="x", method="bc", observation="camera", camera_height=24)
     with pytest.raises(ValueError, match="valid: TrainingConditions-Empty"):

@@ -18,7 +18,9 @@ the env's and raises ValueError naming every key that differs. A model trained o
 ``state`` vector (features are only ever appended, ``vtg_gym.envs.state_obs``) is fed the first
 features it knows, with a note. A model whose action space is the 2-d ``[steer, accel]`` box
 (:mod:`vtg_gym.wrappers.steer_accel`, ``--action accel`` of the training CLIs) drives through
-``to_pedals``.
+``to_pedals``. A policy whose features extractor declares ``flat_camera = (H, W)``
+(``agents.rl.flat_camera.FlatCameraExtractor``: ``train_imitation --observation camera``) drives the
+camera env of that size, its observations flattened by :func:`vtg_gym.wrappers.flat_camera.flatten`.
 
 SB3 and imitation files are pickles (SB3's own ``load`` runs cloudpickle): load only files you trust.
 Needs the ``rl`` extra (``pip install "vtg_gym[rl]"``).
@@ -34,6 +36,7 @@ import gymnasium as gym
 import numpy as np
 
 from vtg_gym.agent import EpisodeDescription
+from vtg_gym.wrappers.flat_camera import FlatCameraLayout, flatten
 from vtg_gym.wrappers.steer_accel import is_accel_space, to_pedals
 
 #: SB3 algorithms by name (a literal table: a new one is one line).
@@ -172,6 +175,13 @@ def space_mismatches(model_space: gym.Space, env_space: gym.Space) -> list[str]:
     return [] if _same_box(model_space, env_space) else [f"model {model_space}, env {env_space}"]
 
 
+def flat_camera_layout(policy: Any) -> FlatCameraLayout | None:
+    """The flat camera layout of a policy whose features extractor declares ``flat_camera = (H, W)``."""
+    extractor = getattr(policy, "features_extractor", None) or getattr(policy, "pi_features_extractor", None)
+    size = getattr(extractor, "flat_camera", None)
+    return None if size is None else FlatCameraLayout(int(size[0]), int(size[1]))
+
+
 class SB3Agent:
     """A saved SB3 model or policy driving the env (see the module docstring)."""
 
@@ -200,9 +210,13 @@ class SB3Agent:
         self.action_space = self.policy.action_space
         self.accel = is_accel_space(self.action_space)  # acts in [steer, accel]: mapped to the pedals
         key = _image_key(self.observation_space)
-        self.needs_camera = key is not None
+        self.flat = flat_camera_layout(self.policy)  # a camera policy of the flattened vector
+        self.needs_camera = key is not None or self.flat is not None
         self._take: int | None = None  # leading state features to feed (an older, shorter vector)
         space = self.observation_space
+        if self.flat is not None:
+            self.env_options.setdefault("observation", "camera")
+            self.env_options.setdefault("camera", {"height": self.flat.height, "width": self.flat.width})
         if "observation" not in self.env_options:
             if isinstance(space, gym.spaces.Box) and len(space.shape) == 1:
                 self.env_options["observation"] = "state"
@@ -216,12 +230,15 @@ class SB3Agent:
     def reset(self, episode: EpisodeDescription | gym.Env) -> None:
         """Check that the model fits ``episode``'s spaces (a description's, or, the older call, an env's)."""
         env = episode  # both carry the observation and action spaces, all this agent needs
-        take = _state_prefix(self.observation_space, env.observation_space)
+        if self.flat is not None:
+            self._check_flat(env.observation_space)
+        take = None if self.flat is not None else _state_prefix(self.observation_space, env.observation_space)
         if take is not None and take != self._take:
             print(f"SB3 model {self.path} was trained on the first {take} of the env's "
                   f"{env.observation_space.shape[0]} state features: it is fed those")
         self._take = take
-        problems = [] if take is not None else space_mismatches(self.observation_space, env.observation_space)
+        problems = [] if take is not None or self.flat is not None else \
+            space_mismatches(self.observation_space, env.observation_space)
         if self.accel:
             if not (isinstance(env.action_space, gym.spaces.Box) and env.action_space.shape == (3,)):
                 problems.append(f"action space: model [steer, accel] {self.action_space}, env {env.action_space} "
@@ -232,7 +249,18 @@ class SB3Agent:
             raise ValueError(f"SB3 model {self.path} does not fit this env: " + "; ".join(problems)
                              + " (train it on the benchmark's observation, or pass the env options it used)")
 
+    def _check_flat(self, env_space: gym.Space) -> None:
+        try:
+            layout = FlatCameraLayout.of(env_space)
+        except ValueError as e:
+            raise ValueError(f"SB3 model {self.path} is a policy of the flat camera vector: {e}") from e
+        if layout != self.flat:
+            raise ValueError(f"SB3 model {self.path} was trained on {self.flat.height}x{self.flat.width} camera "
+                             f"images, the env renders {layout.height}x{layout.width} (pass its camera size)")
+
     def act(self, obs: Any, info: dict[str, Any]) -> np.ndarray:  # noqa: D102
+        if self.flat is not None:
+            obs = flatten(obs, self.flat)
         if self._take is not None:
             obs = np.asarray(obs)[..., :self._take]
         action, _ = self.policy.predict(obs, deterministic=self.deterministic)

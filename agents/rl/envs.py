@@ -12,13 +12,16 @@ class TaskEnv:
     task's env (its town, vehicle and traffic, all five weathers) with the extra env ``options``, behind
     AddNoise with the benchmark's 5 s period (``noise=False``: no perturbation) and a Monitor that logs
     each episode's ``outcome``, and resets it with ``seed``. ``action="accel"`` puts
-    :class:`~vtg_gym.wrappers.steer_accel.SteerAccel` between them: the agent acts in [steer, accel]."""
+    :class:`~vtg_gym.wrappers.steer_accel.SteerAccel` between them: the agent acts in [steer, accel].
+    ``flat_camera=True`` (a camera observation) puts :class:`~vtg_gym.wrappers.flat_camera.FlatCamera`
+    there too: the observation is the camera's flat float32 vector."""
 
     task: str
     options: dict[str, Any] = field(default_factory=dict)
     noise: bool = True
     seed: int = 0
     action: str = "pedals"
+    flat_camera: bool = False
 
     def __post_init__(self) -> None:
         from vtg_gym.strict import choice
@@ -42,6 +45,10 @@ class TaskEnv:
             from vtg_gym.wrappers.steer_accel import SteerAccel
 
             env = SteerAccel(env)
+        if self.flat_camera:
+            from vtg_gym.wrappers.flat_camera import FlatCamera
+
+            env = FlatCamera(env)
         env = Monitor(env, info_keywords=("outcome",))
         env.reset(seed=self.seed)
         return env

@@ -1,11 +1,13 @@
 """Train imitation-library BC or DAgger on a benchmark task, labelled by the expert:
 ``python -m agents.rl.train_imitation --method dagger --out runs/dagger_state``.
 
-Both learn a policy of the ``state`` observation by default. ``--observation camera`` (BC only) learns
-from the camera observation instead (the image, speed and command: SB3's ``MultiInputPolicy``, a NatureCNN
-over the image; ``--camera-height``/``--camera-width`` set its size): imitation 1.0.1's DAgger collector
-takes array observations only, so camera DAgger is refused with that reason. Camera BC from a collected
-dataset goes through a Minari export instead, see ``vtg_gym.dataset.minari_labels``.
+Both learn a policy of the ``state`` observation by default. ``--observation camera`` learns from the
+camera instead (``--camera-height``/``--camera-width`` set its size): the image, speed and command as
+one float32 vector (:class:`vtg_gym.wrappers.flat_camera.FlatCamera`; imitation 1.0.1's DAgger collector
+takes array observations only), which :class:`agents.rl.flat_camera.FlatCameraExtractor` unflattens into
+SB3's NatureCNN over the image beside the speed and the command one-hot. ``--agent sb3`` flattens the
+benchmark's camera observation for such a policy by itself. Camera BC from a collected dataset goes
+through a Minari export instead, see ``vtg_gym.dataset.minari_labels``.
 The envs are the task's behind AddNoise (the benchmark's 5 s period) with ``privileged_info=True``,
 in a ``SubprocVecEnv``: the expert labels from each step's ``info["privileged"]``
 (:class:`vtg_gym.expert.sb3.ExpertPolicy` over :class:`~vtg_gym.expert.sb3.LatestInfos`). Every label
@@ -43,12 +45,14 @@ from agents.rl.envs import TaskEnv
 from vtg_gym.benchmark.tasks import TASKS
 from vtg_gym.outcome import Outcome
 
+#: The smallest camera side of the policy's NatureCNN [px] (``agents.rl.flat_camera.MIN_SIDE``; kept here so
+#: that the CLI's checks do not import torch).
+MIN_SIDE = 36
 
 
 @dataclass
 class ILConfig:
-    """Train imitation BC or DAgger (expert labels) on the state (or, BC only, camera) observation of one
-    benchmark task."""
+    """Train imitation BC or DAgger (expert labels) on the state or camera observation of one benchmark task."""
 
     out: str
     """Run directory: policy.pt, result.json, config.json, demos/ or dagger/."""
@@ -70,7 +74,7 @@ class ILConfig:
     """Hidden layer widths of the policy MLP (after the image's CNN with --observation camera)."""
     observation: Literal["state", "camera"] = "state"
     """The policy's observation: state, the kinematic feature vector; camera, the image, speed and command
-    (BC only: imitation 1.0.1's DAgger takes array observations)."""
+    as one flat vector (vtg_gym.wrappers.flat_camera: imitation 1.0.1's DAgger takes arrays only)."""
     camera_height: int = 88
     """Camera image height with --observation camera [px]."""
     camera_width: int = 200
@@ -100,12 +104,9 @@ class ILConfig:
                 raise ValueError(f"--{name.replace('_', '-')} must be >= 1, got {getattr(self, name)}")
         if not self.net_arch or min(self.net_arch) < 1:
             raise ValueError(f"--net-arch needs positive layer widths, got {self.net_arch}")
-        if self.method == "dagger" and self.observation != "state":
-            raise ValueError(f"--method dagger takes --observation state only: imitation 1.0.1's DAgger collector "
-                             f"asserts array observations, and {self.observation!r} is a Dict (use --method bc)")
-        if self.observation == "camera" and min(self.camera_height, self.camera_width) < 36:
-            raise ValueError(f"--camera-height and --camera-width must be >= 36 (the NatureCNN's smallest input), "
-                             f"got {self.camera_height}x{self.camera_width}")
+        if self.observation == "camera" and min(self.camera_height, self.camera_width) < MIN_SIDE:
+            raise ValueError(f"--camera-height and --camera-width must be >= {MIN_SIDE} (the NatureCNN's smallest "
+                             f"input), got {self.camera_height}x{self.camera_width}")
         if self.method == "dagger" and self.expert_steps < self.rounds:
             raise ValueError(f"--expert-steps ({self.expert_steps}) must be at least --rounds ({self.rounds})")
 
@@ -124,15 +125,16 @@ def policy_env_options(cfg: ILConfig) -> dict:
 
 def make_venv(cfg: ILConfig):
     """The training VecEnv: the task's envs with ``privileged_info=True``, their infos kept for the expert;
-    camera images channels-first (SB3's ``VecTransposeImage``, as SB3's own algorithms wrap image envs)."""
-    from stable_baselines3.common.vec_env import SubprocVecEnv, VecTransposeImage
+    a camera observation flattened (:class:`~vtg_gym.wrappers.flat_camera.FlatCamera`)."""
+    from stable_baselines3.common.vec_env import SubprocVecEnv
 
     from vtg_gym.expert.sb3 import LatestInfos
 
     options = {**policy_env_options(cfg), "privileged_info": True}
-    venv = SubprocVecEnv([TaskEnv(cfg.task, options, cfg.noise, cfg.seed + i, cfg.action) for i in range(cfg.n_envs)])
-    venv = LatestInfos(venv)
-    return VecTransposeImage(venv) if cfg.observation == "camera" else venv
+    flat = cfg.observation == "camera"
+    venv = SubprocVecEnv([TaskEnv(cfg.task, options, cfg.noise, cfg.seed + i, cfg.action, flat_camera=flat)
+                          for i in range(cfg.n_envs)])
+    return LatestInfos(venv)
 
 
 def logger(out: Path):
@@ -143,16 +145,21 @@ def logger(out: Path):
 
 
 def bc_trainer(cfg: ILConfig, venv, out: Path, demonstrations=None):
-    """imitation's ``BC`` with an ``ActorCriticPolicy`` of ``cfg.net_arch`` (an MLP on the state; SB3's
-    ``MultiInputActorCriticPolicy`` on the camera: a NatureCNN over the image beside speed and command)."""
+    """imitation's ``BC`` with an ``ActorCriticPolicy`` whose MLP has ``cfg.net_arch`` (on the state; on
+    the camera after :class:`~agents.rl.flat_camera.FlatCameraExtractor`, a NatureCNN over the image)."""
     from imitation.algorithms import bc
-    from stable_baselines3.common.policies import ActorCriticPolicy, MultiInputActorCriticPolicy
+    from stable_baselines3.common.policies import ActorCriticPolicy
     import torch
 
     torch.manual_seed(cfg.seed)
-    policy_class = ActorCriticPolicy if cfg.observation == "state" else MultiInputActorCriticPolicy
-    policy = policy_class(venv.observation_space, venv.action_space, lambda _: cfg.lr,
-                          net_arch=list(cfg.net_arch))
+    extractor = {}
+    if cfg.observation == "camera":
+        from agents.rl.flat_camera import FlatCameraExtractor
+
+        extractor = dict(features_extractor_class=FlatCameraExtractor,
+                         features_extractor_kwargs={"height": cfg.camera_height, "width": cfg.camera_width})
+    policy = ActorCriticPolicy(venv.observation_space, venv.action_space, lambda _: cfg.lr,
+                               net_arch=list(cfg.net_arch), **extractor)
     return bc.BC(observation_space=venv.observation_space, action_space=venv.action_space, policy=policy,
                  demonstrations=demonstrations, batch_size=cfg.batch_size, rng=np.random.default_rng(cfg.seed),
                  custom_logger=logger(out))
