@@ -192,3 +192,57 @@ def test_critic_warmup_holds_the_actor_and_trains_the_value_function(tmp_path, c
     assert not torch.equal(after["action_net.weight"], src["action_net.weight"])  # then the actor trains
     with pytest.raises(ValueError, match="ppo, a2c"):
         RLConfig(out="x", algo="sac", critic_warmup=10)
+
+
+def test_flat_camera_ppo_starts_from_a_camera_bc_policy_and_drives_the_camera_env(tmp_path, capsys):
+    """--flat-camera trains on the FlatCamera vector through FlatCameraExtractor: a camera BC policy
+    (train_imitation --observation camera builds this network) loads with --init-from, the actor is held
+    through the critic warm-up, and --agent sb3 renders the policy's camera and flattens it."""
+    import gymnasium as gym
+    import torch
+    from stable_baselines3.common.policies import ActorCriticPolicy
+
+    import vtg_gym  # noqa: F401
+    from agents.rl.flat_camera import FlatCameraExtractor
+    from agents.rl.train_sb3 import actor_parameters
+    from vtg_gym.agent import EpisodeDescription
+    from vtg_gym.wrappers.flat_camera import FlatCamera
+    from vtg_gym.wrappers.steer_accel import SteerAccel
+
+    h, w = 36, 48
+    env = FlatCamera(SteerAccel(gym.make("vtg_gym/Drive-v0", observation="camera", camera={"height": h, "width": w})))
+    source = ActorCriticPolicy(env.observation_space, env.action_space, lambda _: 1e-3, net_arch=[16, 16],
+                               features_extractor_class=FlatCameraExtractor,
+                               features_extractor_kwargs=dict(height=h, width=w))
+    source.save(str(tmp_path / "bc.pt"))
+    env.close()
+    kwargs = json.dumps({"n_steps": 32, "batch_size": 32, "n_epochs": 1, "policy_kwargs": {"net_arch": [16, 16]}})
+    main(["--out", str(tmp_path / "ppo"), "--n-envs", "1", "--action", "accel", "--observation", "camera",
+          "--flat-camera", "--camera-height", str(h), "--camera-width", str(w), "--timesteps", "32",
+          "--critic-warmup", "32", "--init-from", str(tmp_path / "bc.pt"), "--algo-kwargs", kwargs])
+    assert "(camera, flat): 32 steps" in capsys.readouterr().out
+    agent = SB3Agent(str(tmp_path / "ppo" / "model.zip"))
+    src, got = source.state_dict(), agent.policy.state_dict()
+    actor = {n for n, p in source.named_parameters() if any(p is q for q in actor_parameters(source))}
+    assert any(n.startswith("features_extractor.cnn") for n in actor)
+    for name in actor:  # the BC policy's CNN and actor came over and were held
+        torch.testing.assert_close(got[name], src[name])
+    assert agent.needs_camera and agent.env_options == {"observation": "camera", "camera": {"height": h, "width": w}}
+    drive = gym.make("vtg_gym/Drive-v0", **agent.env_options, route_length_m=(60.0, 100.0))
+    try:
+        obs, info = drive.reset(seed=0)
+        agent.reset(EpisodeDescription.of(drive))
+        action = agent.act(obs, info)
+        assert action.shape == (3,) and drive.action_space.contains(action.astype(np.float32))
+    finally:
+        drive.close()
+
+
+def test_flat_camera_options_are_checked():
+    with pytest.raises(ValueError, match="needs --observation camera, not 'state'"):
+        RLConfig(out="x", flat_camera=True)
+    with pytest.raises(ValueError, match="at least 36 px"):
+        RLConfig(out="x", observation="camera", flat_camera=True, camera_height=20, camera_width=48)
+    with pytest.raises(ValueError, match=r"sets policy_kwargs \['features_extractor_class'\] itself"):
+        RLConfig(out="x", observation="camera", flat_camera=True,
+                 algo_kwargs='{"policy_kwargs": {"features_extractor_class": null}}')

@@ -43,6 +43,10 @@ class RLConfig:
     """Camera height for camera observations [px]."""
     camera_width: int = 200
     """Camera width for camera observations [px]."""
+    flat_camera: bool = False
+    """With --observation camera: train on vtg_gym.wrappers.FlatCamera's vector (image, speed, command;
+    not the global pose) through agents.rl.flat_camera.FlatCameraExtractor, the policy that
+    train_imitation's camera BC and DAgger train, so --init-from can start from their policy.pt."""
     action: Literal["pedals", "accel"] = "pedals"
     """The policy's action: pedals, the env's [steer, throttle, brake]; accel, [steer, accel] with accel in
     [-1, 1] (> 0 throttle, < 0 brake; vtg_gym.wrappers.steer_accel): a regressed brake near 0 cannot
@@ -83,6 +87,16 @@ class RLConfig:
         if self.task not in TASKS:
             raise ValueError(f"unknown --task {self.task!r}; valid: {', '.join(TASKS)}")
         json_object(self.algo_kwargs, "--algo-kwargs")
+        if self.flat_camera and self.observation != "camera":
+            raise ValueError(f"--flat-camera flattens the camera observation: it needs --observation camera, "
+                             f"not {self.observation!r}")
+        if self.flat_camera:
+            from agents.rl.flat_camera import MIN_SIDE
+
+            if min(self.camera_height, self.camera_width) < MIN_SIDE:
+                raise ValueError(f"--flat-camera's NatureCNN needs a camera of at least {MIN_SIDE} px a side, "
+                                 f"got {self.camera_height}x{self.camera_width}")
+            self.policy()  # raises on policy_kwargs that clash with the flat camera's extractor
         self.reward_weights()  # raises on bad JSON or unknown fields
         if self.init_from and not Path(self.init_from).is_file():
             raise ValueError(f"--init-from: no file {self.init_from!r}")
@@ -115,13 +129,29 @@ class RLConfig:
         RewardConfig(**weights)
         return weights
 
+    def policy(self) -> tuple[str, dict[str, Any]]:
+        """The SB3 policy name and the algorithm's keyword arguments (--algo-kwargs, plus the flat
+        camera's feature extractor in its policy_kwargs)."""
+        kwargs = json.loads(self.algo_kwargs)
+        if not self.flat_camera:
+            return ("MlpPolicy" if self.observation == "state" else "MultiInputPolicy"), kwargs
+        from agents.rl.flat_camera import FlatCameraExtractor
+
+        extractor = dict(features_extractor_class=FlatCameraExtractor,
+                         features_extractor_kwargs=dict(height=self.camera_height, width=self.camera_width))
+        clash = sorted(set(extractor) & set(kwargs.get("policy_kwargs", {})))
+        if clash:
+            raise ValueError(f"--flat-camera sets policy_kwargs {clash} itself; leave them out of --algo-kwargs")
+        kwargs["policy_kwargs"] = {**kwargs.get("policy_kwargs", {}), **extractor}
+        return "MlpPolicy", kwargs
+
 
 def make_env(cfg: RLConfig, rank: int) -> TaskEnv:
     """A factory of the ``rank``-th training env (picklable for SubprocVecEnv): the model's env options
     plus the training-only reward weights."""
     weights = cfg.reward_weights()
     options = {**cfg.env_options(), **({"reward": weights} if weights else {})}
-    return TaskEnv(cfg.task, options, cfg.noise, cfg.seed + rank, cfg.action)
+    return TaskEnv(cfg.task, options, cfg.noise, cfg.seed + rank, cfg.action, flat_camera=cfg.flat_camera)
 
 
 def init_weights(model: Any, path: Path) -> None:
@@ -187,14 +217,14 @@ def train(cfg: RLConfig, progress: bool = True) -> Path:
     venv = SubprocVecEnv(factories) if cfg.n_envs > 1 else DummyVecEnv(factories)
     algo = algo_class(cfg.algo)
     last = out / "last.zip"
-    policy = "MlpPolicy" if cfg.observation == "state" else "MultiInputPolicy"
+    policy, algo_kwargs = cfg.policy()
     if cfg.resume:
         if not last.exists():
             raise FileNotFoundError(f"--resume: no {last} to continue from")
         model = algo.load(last, env=venv, device=cfg.device, tensorboard_log=str(out / "tb"))
     else:
         model = algo(policy, venv, seed=cfg.seed, device=cfg.device, tensorboard_log=str(out / "tb"), verbose=0,
-                     **json.loads(cfg.algo_kwargs))
+                     **algo_kwargs)
         if cfg.init_from:
             init_weights(model, Path(cfg.init_from))
 
@@ -239,7 +269,7 @@ def train(cfg: RLConfig, progress: bool = True) -> Path:
     _atomic_save(model, last, cfg)
     final = out / "model.zip"
     _atomic_save(model, final, cfg)
-    print(f"{cfg.algo} on {cfg.task} ({cfg.observation}): {model.num_timesteps} steps; {final}")
+    print(f"{cfg.algo} on {cfg.task} ({cfg.observation}{', flat' if cfg.flat_camera else ''}): {model.num_timesteps} steps; {final}")
     return final
 
 
