@@ -192,9 +192,12 @@ def _tiny_training(name: str, steps: int):
 
 
 def test_a_model_overfits_a_tiny_fixture():
-    """M1 (VTGNet without the uncertainty head: its loss is the squared error) in 300 steps: the
-    training loss falls at least 10x."""
-    (loss0, _), (loss1, _) = _tiny_training("m1", 300)
+    """M1 (VTGNet without the uncertainty head: its loss is the squared error) in 500 steps: the
+    training loss falls at least 10x. At a constant 3e-3 the loss wanders on its way down, and where it
+    stands after a given step depends on the CPU's float rounding: after 300 steps it was 14x on one
+    AVX2 CPU and 7.5x on an AVX-512 one (one thread); on that CPU, every 50 steps: 1.9, 3.3, 4.6, 6.0,
+    6.5, 7.5, 15.7, 19.9, 24.0, 28.9x. An untrained or broken model stays near 1x."""
+    (loss0, _), (loss1, _) = _tiny_training("m1", 500)
     assert loss1 < loss0 / 10, (loss0, loss1)
 
 
