@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from agents.rl.train_sb3 import RLConfig, main, make_env, train
+from camera_helpers import drives_a_camera_env
 from vtg_gym.sb3_agent import SB3Agent
 
 
@@ -205,7 +206,6 @@ def test_flat_camera_ppo_starts_from_a_camera_bc_policy_and_drives_the_camera_en
     import vtg_gym  # noqa: F401
     from agents.rl.flat_camera import FlatCameraExtractor
     from agents.rl.train_sb3 import actor_parameters
-    from vtg_gym.agent import EpisodeDescription
     from vtg_gym.wrappers.flat_camera import FlatCamera
     from vtg_gym.wrappers.steer_accel import SteerAccel
 
@@ -227,15 +227,7 @@ def test_flat_camera_ppo_starts_from_a_camera_bc_policy_and_drives_the_camera_en
     assert any(n.startswith("features_extractor.cnn") for n in actor)
     for name in actor:  # the BC policy's CNN and actor came over and were held
         torch.testing.assert_close(got[name], src[name])
-    assert agent.needs_camera and agent.env_options == {"observation": "camera", "camera": {"height": h, "width": w}}
-    drive = gym.make("vtg_gym/Drive-v0", **agent.env_options, route_length_m=(60.0, 100.0))
-    try:
-        obs, info = drive.reset(seed=0)
-        agent.reset(EpisodeDescription.of(drive))
-        action = agent.act(obs, info)
-        assert action.shape == (3,) and drive.action_space.contains(action.astype(np.float32))
-    finally:
-        drive.close()
+    drives_a_camera_env(tmp_path / "ppo" / "model.zip", h, w)
 
 
 def test_flat_camera_options_are_checked():

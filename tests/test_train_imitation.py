@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 import agents.rl.train_imitation as ti
+from camera_helpers import drives_a_camera_env as _drives_a_camera_env
 from vtg_gym.sb3_agent import SB3Agent
 
 
@@ -90,32 +91,6 @@ def _camera_demos_check(trajs, layout, expert_drove=True):
         np.testing.assert_array_equal(labels, intended)
     else:
         assert np.mean(np.any(np.abs(labels - intended) > 1e-3, axis=1)) > 0.5
-
-
-def _drives_a_camera_env(policy_path, height, width):
-    """The policy drives a camera env of its size through --agent sb3, and refuses another size."""
-    import gymnasium as gym
-
-    import vtg_gym  # noqa: F401  (registers the envs)
-    from vtg_gym.agent import EpisodeDescription
-
-    agent = SB3Agent(str(policy_path))
-    assert agent.needs_camera and agent.env_options == {"observation": "camera",
-                                                        "camera": {"height": height, "width": width}}
-    env = gym.make("vtg_gym/Drive-v0", **agent.env_options, route_length_m=(60.0, 100.0))
-    try:
-        obs, info = env.reset(seed=0)
-        agent.reset(EpisodeDescription.of(env))
-        action = agent.act(obs, info)
-        assert action.shape == (3,) and env.action_space.contains(action.astype(np.float32))
-    finally:
-        env.close()
-    other = gym.make("vtg_gym/Drive-v0", observation="camera", camera={"height": height + 4, "width": width})
-    try:
-        with pytest.raises(ValueError, match=f"trained on {height}x{width} camera images"):
-            agent.reset(EpisodeDescription.of(other))
-    finally:
-        other.close()
 
 
 def test_camera_bc_learns_from_the_flat_image_speed_and_command_with_the_experts_labels(tmp_path, short_routes):
