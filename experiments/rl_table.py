@@ -57,6 +57,14 @@ def _tb_scalars(run_dir: Path, tag: str) -> list[tuple[int, float, float]]:
     return sorted(p for f in sorted(run_dir.rglob("events.out.tfevents.*")) for p in _event_scalars(f, tag))
 
 
+def _observation_note(observation: str, camera: dict) -> str:
+    """``", camera 44x100 observation"`` for a run that saw the camera; nothing for ``state`` (most rows)."""
+    if observation == "state":
+        return ""
+    size = f" {camera['height']}x{camera['width']}" if camera.get("height") and camera.get("width") else ""
+    return f", {observation}{size} observation"
+
+
 def training_cost(model_path: Path) -> dict:
     """Env steps, wall time and steps/s of the run that made ``model_path`` (see the module docstring)."""
     run = model_path.parent
@@ -66,6 +74,8 @@ def training_cost(model_path: Path) -> dict:
         steps = int(r["expert_labels"])
         trainer = f"imitation {r['method']}" + (f" on {r['task']}" if "task" in r else "")
         trainer += ", steer/accel action" if r.get("action") == "accel" else ""
+        options = r.get("env_options", {})
+        trainer += _observation_note(options.get("observation", "state"), options.get("camera", {}))
         return {"trainer": trainer, "env_steps": steps, "expert_labels": steps,
                 "wall_s": float(r["wall_s"]), "steps_per_s": steps / max(float(r["wall_s"]), 1e-9)}
     fps = _tb_scalars(run, "time/fps")
@@ -79,6 +89,8 @@ def training_cost(model_path: Path) -> dict:
         steps = fps[-1][0]
         trainer = f"sb3 {config.get('algo', '?')} on {config.get('task', '?')}"
         trainer += ", steer/accel action" if config.get("action") == "accel" else ""
+        trainer += _observation_note(config.get("observation", "state"),
+                                     {"height": config.get("camera_height"), "width": config.get("camera_width")})
         if config.get("init_from"):
             trainer += f", started from {Path(config['init_from']).parent.name}/{Path(config['init_from']).name}"
         return {"trainer": trainer, "env_steps": steps,

@@ -238,3 +238,30 @@ def test_flat_camera_options_are_checked():
     with pytest.raises(ValueError, match=r"sets policy_kwargs \['features_extractor_class'\] itself"):
         RLConfig(out="x", observation="camera", flat_camera=True,
                  algo_kwargs='{"policy_kwargs": {"features_extractor_class": null}}')
+
+
+def test_training_cost_names_a_camera_observation_and_leaves_state_rows_as_they_were(tmp_path):
+    from torch.utils.tensorboard import SummaryWriter
+
+    from experiments.rl_table import training_cost
+
+    bc = tmp_path / "bc_camera"
+    bc.mkdir()
+    (bc / "result.json").write_text(json.dumps({
+        "expert_labels": 100, "method": "bc", "task": "TrainingConditions-Dynamic", "action": "accel",
+        "wall_s": 10.0, "env_options": {"observation": "camera", "camera": {"height": 44, "width": 100}}}))
+    assert training_cost(bc / "policy.pt")["trainer"] == \
+        "imitation bc on TrainingConditions-Dynamic, steer/accel action, camera 44x100 observation"
+    (bc / "result.json").write_text(json.dumps({"expert_labels": 100, "method": "dagger", "wall_s": 10.0}))
+    assert training_cost(bc / "policy.pt")["trainer"] == "imitation dagger"  # an older state run: no options
+
+    ppo = tmp_path / "ppo_camera"
+    with SummaryWriter(str(ppo / "tb" / "ppo_0")) as w:
+        w.add_scalar("time/fps", 60.0, 2048)
+    for observation, note in (("camera", ", camera 44x100 observation"), ("state", "")):
+        (ppo / "config.json").write_text(json.dumps({"algo": "ppo", "task": "TrainingConditions-Empty",
+                                                     "observation": observation, "camera_height": 44,
+                                                     "camera_width": 100}))
+        cost = training_cost(ppo / "model.zip")
+        assert cost["trainer"] == "sb3 ppo on TrainingConditions-Empty" + note
+        assert cost["env_steps"] == 2048
