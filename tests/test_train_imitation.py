@@ -159,3 +159,31 @@ def test_learner_deterministic_drives_by_the_policys_mean(tmp_path):
     sampled = ti.trajectory_collector(trainer, deterministic=False).get_robot_acts(obs)  # imitation's default
     assert np.abs(sampled - mean).max() > 1e-3
     venv.close()
+
+
+def test_dagger_keeps_its_demonstrations_at_the_observation_dtype(tmp_path):
+    """imitation reads saved rounds back as float64 (twice the memory of the float32 camera vector);
+    our trainer casts them back, values unchanged."""
+    import gymnasium as gym
+    from imitation.data import serialize, types
+    from stable_baselines3.common.vec_env import DummyVecEnv
+
+    import vtg_gym  # noqa: F401
+    from agents.rl.dagger_demos import SpaceDtypeDAggerTrainer
+
+    venv = DummyVecEnv([lambda: gym.make("vtg_gym/Drive-v0", observation="state", traffic="empty",
+                                         camera_enabled=False)])
+    cfg = ti.ILConfig(out=str(tmp_path), n_envs=1)
+    trainer = SpaceDtypeDAggerTrainer(venv=venv, scratch_dir=tmp_path / "s", rng=np.random.default_rng(0),
+                                      bc_trainer=ti.bc_trainer(cfg, venv, tmp_path))
+    rng = np.random.default_rng(1)
+    obs = rng.normal(size=(6,) + venv.observation_space.shape).astype(np.float32)
+    acts = rng.uniform(-1, 1, size=(5,) + venv.action_space.shape).astype(np.float32)
+    round_dir = trainer._demo_dir_path_for_round(0)
+    serialize.save(round_dir / "dagger-demo-0.npz", [types.Trajectory(obs=obs, acts=acts, infos=None, terminal=True)])
+    assert serialize.load(round_dir / "dagger-demo-0.npz")[0].obs.dtype == np.float64  # imitation's own reading
+    transitions, counts = trainer._load_all_demos()
+    assert counts == [1] and transitions.obs.dtype == np.float32 and transitions.next_obs.dtype == np.float32
+    np.testing.assert_array_equal(transitions.obs, obs[:-1])
+    np.testing.assert_array_equal(transitions.acts, acts)
+    venv.close()

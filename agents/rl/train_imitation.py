@@ -209,15 +209,16 @@ def train_dagger(cfg: ILConfig, out: Path) -> dict:
     import torch
     from imitation.algorithms import dagger
 
+    from agents.rl.dagger_demos import SpaceDtypeDAggerTrainer
     from vtg_gym.expert.sb3 import ExpertPolicy
 
     venv = make_venv(cfg)
     scratch = out / "dagger"
     progress = scratch / "progress.pt"  # our own snapshot: imitation's pickles the trainer (weights_only fails)
     try:
-        trainer = dagger.DAggerTrainer(venv=venv, scratch_dir=scratch, rng=np.random.default_rng(cfg.seed),
-                                       beta_schedule=dagger.LinearBetaSchedule(max(cfg.rounds - 1, 1)),
-                                       bc_trainer=bc_trainer(cfg, venv, out), custom_logger=logger(out))
+        trainer = SpaceDtypeDAggerTrainer(venv=venv, scratch_dir=scratch, rng=np.random.default_rng(cfg.seed),
+                                          beta_schedule=dagger.LinearBetaSchedule(max(cfg.rounds - 1, 1)),
+                                          bc_trainer=bc_trainer(cfg, venv, out), custom_logger=logger(out))
         if cfg.resume and progress.exists():
             saved = torch.load(progress, weights_only=True)
             trainer.policy.load_state_dict(saved["policy"])
