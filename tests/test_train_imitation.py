@@ -187,3 +187,17 @@ def test_dagger_keeps_its_demonstrations_at_the_observation_dtype(tmp_path):
     np.testing.assert_array_equal(transitions.obs, obs[:-1])
     np.testing.assert_array_equal(transitions.acts, acts)
     venv.close()
+
+
+def test_saved_demonstrations_load_back_at_the_given_dtype(tmp_path):
+    """BC's --resume reads its demonstrations at the observation dtype too (imitation gives float64)."""
+    from imitation.data import types
+
+    from agents.rl import demos
+
+    obs = np.arange(12, dtype=np.float32).reshape(4, 3) / 7
+    demos.save(tmp_path / "d", [types.Trajectory(obs=obs, acts=np.zeros((3, 2), np.float32), infos=None, terminal=True)])
+    assert demos.load(tmp_path / "d")[0].obs.dtype == np.float64
+    (back,) = demos.load(tmp_path / "d", np.float32)
+    assert back.obs.dtype == np.float32
+    np.testing.assert_array_equal(back.obs, obs)

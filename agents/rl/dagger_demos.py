@@ -1,4 +1,5 @@
-"""imitation's ``DAggerTrainer`` with its demonstrations kept at the observation space's dtype.
+"""imitation's ``DAggerTrainer`` with its demonstrations kept at the observation space's dtype
+(read through :func:`agents.rl.demos.load`).
 
 imitation 1.0.1 saves each round's trajectories through HuggingFace ``datasets`` and reads them back as
 float64, then keeps every round's trajectories and their flattened transitions (obs and next_obs) in
@@ -10,16 +11,10 @@ half; the values are the ones the expert labelled (float32 to float64 and back i
 
 from __future__ import annotations
 
-import dataclasses
-
-import numpy as np
 from imitation.algorithms import dagger
-from imitation.data import rollout, serialize, types
+from imitation.data import rollout, types
 
-
-def as_dtype(traj: types.Trajectory, dtype: np.dtype) -> types.Trajectory:
-    """``traj`` with its observations in ``dtype`` (no copy when they already are)."""
-    return dataclasses.replace(traj, obs=np.asarray(traj.obs).astype(dtype, copy=False))
+from agents.rl import demos
 
 
 class SpaceDtypeDAggerTrainer(dagger.DAggerTrainer):
@@ -30,6 +25,7 @@ class SpaceDtypeDAggerTrainer(dagger.DAggerTrainer):
         num_demos_by_round = []
         for round_num in range(self._last_loaded_round + 1, self.round_num + 1):
             paths = self._get_demo_paths(self._demo_dir_path_for_round(round_num))
-            self._all_demos.extend(as_dtype(serialize.load(p)[0], dtype) for p in paths)
+            for p in paths:
+                self._all_demos.extend(demos.load(p, dtype))
             num_demos_by_round.append(len(paths))
         return rollout.flatten_trajectories(self._all_demos), num_demos_by_round

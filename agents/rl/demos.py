@@ -3,14 +3,19 @@
 They are written in imitation's own format (``imitation.data.serialize``: every observation the BC
 policy learns from is an array, the camera's flattened by ``vtg_gym.wrappers.flat_camera``), into a
 temporary folder that is renamed into place, so an interrupted save leaves no half set of
-demonstrations for a resume to read.
+demonstrations for a resume to read. imitation reads them back as float64 (its HuggingFace round trip),
+twice the memory of the float32 camera vector; :func:`load` casts them to the observation space's
+dtype (exact: they were float32 when saved).
 """
 
 from __future__ import annotations
 
+import dataclasses
 import shutil
 from pathlib import Path
 from typing import Any, Sequence
+
+import numpy as np
 
 
 def save(path: Path, trajectories: Sequence[Any]) -> None:
@@ -25,8 +30,12 @@ def save(path: Path, trajectories: Sequence[Any]) -> None:
     tmp.rename(path)
 
 
-def load(path: Path) -> list[Any]:
-    """The trajectories :func:`save` wrote to ``path``."""
+def load(path: Path, dtype: np.dtype | None = None) -> list[Any]:
+    """The trajectories :func:`save` (or imitation's DAgger) wrote to ``path``, their observations in
+    ``dtype`` when given (the venv's ``observation_space.dtype``)."""
     from imitation.data import serialize
 
-    return list(serialize.load(path))
+    trajs = list(serialize.load(path))
+    if dtype is None:
+        return trajs
+    return [dataclasses.replace(t, obs=np.asarray(t.obs).astype(dtype, copy=False)) for t in trajs]

@@ -187,7 +187,7 @@ def train_bc(cfg: ILConfig, out: Path) -> dict:
     try:
         demos_dir = out / "demos"
         if cfg.resume and demos_dir.exists():
-            trajs = demos.load(demos_dir)
+            trajs = demos.load(demos_dir, venv.observation_space.dtype)
             print(f"bc: {sum(len(t) for t in trajs)} expert steps from {demos_dir}")
         else:
             venv.seed(cfg.seed)
