@@ -54,21 +54,34 @@ stage_fp_b() {  # the frame planner again, from fp_a's encoder, on everything
     train "$M/fp_b" --model frame_planner --data "$D/expert_a" "$D/expert_noisy" "$D/dagger_1" \
         --init-encoder "$M/fp_a/best.pt" "${SIZE[@]}" "${FRAME[@]}" --max-steps 2000
 }
+VTG=(--model vtgnet --init-encoder "$M/fp_b/best.pt" --freeze-trunk "${SIZE[@]}" --batch-size 64 --lr 3e-4
+     --threads "$THREADS" --epochs 3 --patience 3 --seed 0 --zero-init-heads --history-dropout 0.5
+     --feature-dropout 0.2 --attention-gain 12 --beta-nll 1 --clip-len 1 --keep-epochs)
+
+soup() {  # soup DIR: the weights of DIR's epochs 2 and 3 averaged into DIR/soup23.pt
+    $PY -m agents.average "$1/soup23.pt" "$1/epoch_2.pt" "$1/epoch_3.pt"
+}
+
 stage_vtgnet() {  # VTGNet: fp_b's frame encoder (it has seen the DAgger states), trunk frozen; the generators
-    # train on every step's plan, 2 epochs of random samples (--clip-len 1) with beta-NLL 1: with the
+    # train on every step's plan, 3 epochs of random samples (--clip-len 1) with beta-NLL 1: with the
     # paper's loss (beta 0) the model explains the recoveries away with a large sigma and plans 0.39 of
     # them (experiments/lateral_response.py); that model crashed on every Train Empty episode.
-    train "$M/vtgnet" --model vtgnet --data "$D/expert_a" "$D/expert_noisy" "$D/dagger_1" \
-        --init-encoder "$M/fp_b/best.pt" --freeze-trunk "${SIZE[@]}" --batch-size 64 --lr 3e-4 \
-        --threads "$THREADS" --epochs 2 --patience 2 --zero-init-heads --history-dropout 0.5 --attention-gain 12 \
-        --beta-nll 1 --clip-len 1 --keep-epochs
+    train "$M/vtgnet" "${VTG[@]}" --data "$D/expert_a" "$D/expert_noisy" "$D/dagger_1"
+    soup "$M/vtgnet"
 }
-stage_select_vtgnet() {  # choose VTGNet's epoch by driving (validation seed 100, not Table IV's 0): a lower
+stage_dagger_vtg() {  # DAgger driven by VTGNet itself (the soup of its epochs 2 and 3), expert-labelled
+    collect "$D/dagger_vtg" --episodes-per-weather 8 --seed 12 --agent vtgnet \
+        --agent-kwargs "{\"checkpoint\": \"$M/vtgnet/soup23.pt\"}" --takeover-offset 1.0
+}
+stage_vtgnet_v() {  # VTGNet again, the same recipe, on everything (its own DAgger round included)
+    train "$M/vtgnet_v" "${VTG[@]}" --data "$D/expert_a" "$D/expert_noisy" "$D/dagger_1" "$D/dagger_vtg"
+    soup "$M/vtgnet_v"
+}
+stage_select_vtgnet() {  # choose VTGNet by driving (validation seed 100, not Table IV's 0): a lower
     # validation loss need not drive better (epoch 3: val 2.87 -> 2.30, Train Empty 50% -> 5%)
-    local cands=()
-    for f in "$M"/vtgnet/epoch_*.pt; do cands+=("$(basename "$f" .pt)=$f"); done
-    $PY -m experiments.select_checkpoint --candidate "${cands[@]}" --runs "$RUNS/select_vtgnet" \
-        --workers "$WORKERS" --copy-best "$M/vtgnet/selected.pt" --quiet
+    $PY -m experiments.select_checkpoint --candidate v_soup23="$M/vtgnet_v/soup23.pt" \
+        v_e3="$M/vtgnet_v/epoch_3.pt" soup23="$M/vtgnet/soup23.pt" --episodes-per-task 5 \
+        --runs "$RUNS/select_vtgnet" --workers "$WORKERS" --copy-best "$M/vtgnet/selected.pt" --quiet
 }
 stage_cilrs() {  # CILRS: the noise-free steps of the expert's data only (the paper's CILRS), from fp_a's encoder
     train "$M/cilrs" --model cilrs --data "$D/expert_a" "$D/expert_noisy" --init-encoder "$M/fp_a/best.pt" \
@@ -90,7 +103,7 @@ stage_table4() {  # the grid: 60 episodes per task per agent, experiments/result
         --workers "$WORKERS"
 }
 
-ALL=(expert_a expert_noisy fp_a dagger_1 fp_b vtgnet select_vtgnet cilrs cilrs_pp release table4)
+ALL=(expert_a expert_noisy fp_a dagger_1 fp_b vtgnet dagger_vtg vtgnet_v select_vtgnet cilrs cilrs_pp release table4)
 STAGES=("${ALL[@]}")
 [ $# -gt 0 ] && STAGES=("$@")
 for s in "${STAGES[@]}"; do

@@ -50,13 +50,14 @@ def test_unknown_release_names_the_released_ones():
         released("resnet")
 
 
-@pytest.mark.parametrize("name, agent", [("frame_planner", "frame_planner"), ("cilrs", "cilrs"),
-                                         ("cilrs_pp", "cilrs_pp")])
-def test_shipped_checkpoints_load_weights_only_and_make_their_agent(name, agent):
+@pytest.mark.parametrize("name, agent, max_bytes", [("vtgnet", "vtgnet", 80e6),
+                                                    ("frame_planner", "frame_planner", 10e6),
+                                                    ("cilrs", "cilrs", 10e6), ("cilrs_pp", "cilrs_pp", 10e6)])
+def test_shipped_checkpoints_load_weights_only_and_make_their_agent(name, agent, max_bytes):
     from vtg_gym.agent import make_agent
 
     path = released(name)
-    assert path.stat().st_size < 10e6
+    assert path.stat().st_size < max_bytes
     model, doc = load_model(path)
     assert doc["model"]["name"] == name and all(p.dtype == torch.float32 for p in model.parameters())
     drv = make_agent(agent)  # no checkpoint given: the released one

@@ -136,8 +136,10 @@ def test_cli_errors_and_help(tmp_path, capsys):
     err = capsys.readouterr().err
     assert "cannot make agent 'expert'" in err and "unknown key(s) ['foo']" in err
     assert not (bad / "benchmark.json").exists()
-    assert main(["--agent", "vtgnet", "--out", str(bad), "--quiet"]) == 2
-    assert "checkpoint" in capsys.readouterr().err and not (bad / "benchmark.json").exists()
+    missing = str(tmp_path / "no_such.pt")
+    assert main(["--agent", "vtgnet", "--agent-kwargs", json.dumps({"checkpoint": missing}), "--out", str(bad),
+                 "--quiet"]) == 2
+    assert "no_such.pt" in capsys.readouterr().err and not (bad / "benchmark.json").exists()
     with pytest.raises(SystemExit):
         main(["--help"])
     text = capsys.readouterr().out
