@@ -48,6 +48,11 @@ def export_release(src: str | os.PathLike, dst: str | os.PathLike, note: str = "
     train = doc.get("train") or {}
     info = {"released_from": Path(src).name, "note": note, "best_val": float(train.get("best_val", float("nan"))),
             "step": int(train.get("step", 0)), "epoch": int(train.get("epoch", 0))}
+    # The split's ratios and seed travel with the release, so agents.evaluate and experiments.uncertainty
+    # score the same test / validation episodes as the training run did (its data paths stay behind).
+    kept = {k: v for k, v in (train.get("config") or {}).items() if k in ("split", "seed")}
+    if kept:
+        info["config"] = kept
     out = {"format": FORMAT, "version": VERSION, "model": doc["model"], "state_dict": state,
            "digest": state_digest(doc["model"]["name"], doc["model"]["config"], state), "train": info}
     return atomic_save(out, Path(dst))

@@ -14,13 +14,15 @@ def test_release_is_half_precision_and_predicts_as_the_original():
     torch.manual_seed(0)
     cfg = tiny_config("vtgnet")
     model = get_model("vtgnet").make(cfg).eval()
-    src = save_checkpoint(scratch_dir("rel") / "best.pt", "vtgnet", cfg, model, {"best_val": 0.5, "step": 7,
-                                                                                  "optimizer": {"x": 1}})
+    train = {"best_val": 0.5, "step": 7, "optimizer": {"x": 1},
+             "config": {"split": [0.6, 0.2, 0.2], "seed": 3, "data": ["/home/me/data/a"]}}
+    src = save_checkpoint(scratch_dir("rel") / "best.pt", "vtgnet", cfg, model, train)
     dst = export_release(src, scratch_dir("rel_out") / "vtgnet.pt", note="tiny")
     doc = read_checkpoint(dst)
     floats = [v for v in doc["state_dict"].values() if v.is_floating_point()]
     assert floats and all(v.dtype == torch.float16 for v in floats)
     assert "optimizer" not in doc["train"] and doc["train"]["step"] == 7 and doc["train"]["note"] == "tiny"
+    assert doc["train"]["config"] == {"split": [0.6, 0.2, 0.2], "seed": 3}  # the split evaluate must use, no paths
     assert dst.stat().st_size < 0.6 * src.stat().st_size
     again, _ = load_model(dst)
     images = torch.randint(0, 256, (2, 12, 3, H, W), dtype=torch.uint8)
