@@ -128,8 +128,8 @@ class EvaluateConfig:
     """Dataset directories (the ones the model was trained on, in the same order, for the same split)."""
     out: str
     """Directory for predictions.npz, metrics.md and metrics.csv."""
-    split: Literal["train", "val", "test"] = "test"
-    """Which split to evaluate."""
+    split: Literal["train", "val", "test", "all"] = "test"
+    """Which split to evaluate ("all": every episode, for a held-out dataset the model never trained on)."""
 
 
 def main(argv: list[str] | None = None) -> int:

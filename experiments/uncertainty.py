@@ -4,7 +4,7 @@
         --run runs/table4/vtgnet [--safe-stop-run runs/uncertainty/safe_stop] --out experiments/results/uncertainty
 
 1. **Threshold**: VTGNet's predicted sigma (the mean standard deviation of its plan's positions, m) on
-   every trajectory sample of the validation split of DATA; the threshold is its ``--quantile``
+   every trajectory sample of the validation split of DATA (``--split all``: every episode of a held-out dataset); the threshold is its ``--quantile``
    (0.99: one sample in a hundred of normal driving is above it).
 2. **Failure capture** on a benchmark run of VTGNet (``--run``, whose episode files trace sigma per
    step): the share of failed episodes (collision or off route) whose sigma exceeded the threshold
@@ -32,8 +32,9 @@ from vtg_gym.outcome import CRASHES, Outcome
 FAILURES = CRASHES  # the failures the safe-stop can prevent (not timeouts)
 
 
-def validation_sigma(checkpoint: str, data: list[str]) -> np.ndarray:
-    """Predicted sigma [m] of every validation trajectory sample (the model's own split)."""
+def validation_sigma(checkpoint: str, data: list[str], split: str = "val") -> np.ndarray:
+    """Predicted sigma [m] of every trajectory sample of ``split`` of ``data`` (the model's own split; "all"
+    for a held-out dataset the model never trained on)."""
     import torch
 
     from agents.data.offline import OfflineData
@@ -46,7 +47,7 @@ def validation_sigma(checkpoint: str, data: list[str]) -> np.ndarray:
     mc = doc["model"]["config"]
     d = OfflineData(data, (mc["input_height"], mc["input_width"]), tc.get("split", (0.7, 0.1, 0.2)),
                     tc.get("seed", 0), frame_splits=())
-    pred = predict(model, d, "val", doc["model"]["name"])
+    pred = predict(model, d, split, doc["model"]["name"])
     if pred.log_var is None:
         raise ValueError(f"{checkpoint} has no uncertainty head")
     return np.exp(0.5 * pred.log_var[:, :, :2]).mean(axis=(1, 2))
@@ -120,11 +121,16 @@ def safe_stop_effect(base: dict[str, dict], stop: dict[str, dict]) -> dict:
             "successes_lost": len(lost)}
 
 
+#: How the threshold's samples are named in the report, by the split they came from.
+SAMPLE_KIND = {"val": "validation", "test": "test", "train": "training", "all": "held-out"}
+
+
 def render(doc: dict) -> str:
     c = doc["capture"]
     lines = ["# VTGNet's uncertainty as a failure warning", "",
              f"Threshold: sigma > {doc['threshold_m']:.3f} m "
-             + (f"(the {doc['quantile']:.2f} quantile of {doc['validation_samples']} validation samples)"
+             + (f"(the {doc['quantile']:.2f} quantile of {doc['validation_samples']} "
+                f"{SAMPLE_KIND.get(doc.get('validation_split', 'val'), 'validation')} samples)"
                 if doc.get("validation_samples") else "(given)"), "",
              f"Benchmark run: `{doc['run']}`, {c['episodes']} episodes.", "",
              "| | value |", "|---|---|",
@@ -139,6 +145,7 @@ def render(doc: dict) -> str:
     if "safe_stop" in doc:
         s = doc["safe_stop"]
         lines += [f"## Safe-stop at sigma > {doc['threshold_m']:.3f} m (`{doc['safe_stop_run']}`)", "",
+                  f"The {s['episodes']} episodes both runs hold (same seeds, same routes).", "",
                   "| | without | with |", "|---|---|---|",
                   f"| successes | {s['success_without']} | {s['success_with']} |",
                   f"| failures (collision, off route) | {s['failures_without']} | {s['failures_with']} |", "",
@@ -153,6 +160,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--checkpoint", default="", help="the VTGNet checkpoint ('' = the released one)")
     p.add_argument("--data", nargs="*", default=[], help="dataset directories (the model's), for the threshold")
     p.add_argument("--threshold", type=float, default=0.0, help="use this sigma threshold [m] instead")
+    p.add_argument("--split", default="val", choices=("train", "val", "test", "all"),
+                   help="which episodes of DATA set the threshold ('all': a held-out dataset)")
     p.add_argument("--quantile", type=float, default=0.99, help="validation quantile of sigma for the threshold")
     p.add_argument("--run", required=True, help="benchmark run directory of VTGNet")
     p.add_argument("--safe-stop-run", default="", help="benchmark run of the same episodes with the safe-stop")
@@ -168,9 +177,10 @@ def main(argv: list[str] | None = None) -> int:
                 raise ValueError("pass --data (to choose the threshold on validation episodes) or --threshold")
             from agents.release import released
 
-            sigma = validation_sigma(args.checkpoint or str(released("vtgnet")), args.data)
+            sigma = validation_sigma(args.checkpoint or str(released("vtgnet")), args.data, args.split)
             doc["threshold_m"] = float(np.quantile(sigma, args.quantile))
             doc["validation_samples"] = int(len(sigma))
+            doc["validation_split"] = args.split
             doc["validation_sigma_median_m"] = float(np.median(sigma))
         base = load_episodes(args.run)
         doc["capture"] = capture(base, doc["threshold_m"], args.window_s)

@@ -279,6 +279,16 @@ def test_evaluate_cli_writes_metrics_that_match_its_predictions(capsys):
     ref_ade = np.hypot(pred.target[..., 0], pred.target[..., 1] - v0[:, None] * t).mean()
     share = re.search(r"E_ad of the model / E_ad of the reference: (\d+\.\d\d)", (ev / "metrics.md").read_text())
     assert share and float(share.group(1)) == pytest.approx(ade / ref_ade, abs=0.006)
+    # --split all: every episode (a held-out dataset the model never trained on), more samples than test.
+    assert evaluate_main(["--checkpoint", str(out / "best.pt"), "--data", fixture_dataset(), "--out", str(ev / "all"),
+                          "--split", "all"]) == 0
+    assert "vtgnet on all" in capsys.readouterr().out
+    assert len(Predictions.load(ev / "all" / "predictions.npz").target) > len(pred.target)
+    with pytest.raises(SystemExit):
+        evaluate_main(["--checkpoint", str(out / "best.pt"), "--data", fixture_dataset(), "--out", str(ev),
+                       "--split", "everything"])
+    err = capsys.readouterr().err
+    assert "'everything'" in err and "'all'" in err  # the bad value and the valid choices
     # Errors: a control model has no open-loop trajectory metrics; a missing checkpoint is named.
     cil = scratch_dir("eval_cilrs")
     run_training(_cfg(cil, model="cilrs", epochs=1), tiny_config("cilrs"), log=lambda *_: None)

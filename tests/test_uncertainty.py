@@ -10,8 +10,8 @@ import torch
 import vtg_gym  # noqa: F401
 from agents.registry import get as get_model
 from agents.train.checkpoint import save_checkpoint
-from agents_helpers import scratch_dir, tiny_config
-from experiments.uncertainty import alarm_times, capture, main, safe_stop_effect
+from agents_helpers import fixture_dataset, scratch_dir, tiny_config
+from experiments.uncertainty import alarm_times, capture, main, safe_stop_effect, validation_sigma
 from vtg_gym.agent import make_agent
 
 
@@ -86,3 +86,21 @@ def test_committed_results_show_home_as_tilde():
     assert portable(Path.home() / "vtg_runs" / "run") == "~/vtg_runs/run"
     assert portable("~/vtg_runs/run") == "~/vtg_runs/run"
     assert portable("/nonexistent_root_dir/run") == "/nonexistent_root_dir/run"
+
+
+def test_threshold_from_validation_or_from_a_held_out_dataset(tmp_path):
+    torch.manual_seed(0)
+    cfg = tiny_config("vtgnet")
+    ckpt = str(save_checkpoint(scratch_dir("thr") / "best.pt", "vtgnet", cfg, get_model("vtgnet").make(cfg)))
+    data = [fixture_dataset()]
+    val, every = validation_sigma(ckpt, data), validation_sigma(ckpt, data, "all")
+    assert 0 < len(val) < len(every) and np.all(every > 0)
+    run = tmp_path / "run" / "episodes" / "A" / "ep_0000.json"
+    run.parent.mkdir(parents=True)
+    run.write_text(json.dumps(_episode("A", 0, "success", [0.1, 0.2])))
+    assert main(["--checkpoint", ckpt, "--data", *data, "--split", "all", "--run", str(tmp_path / "run"),
+                 "--out", str(tmp_path / "out")]) == 0
+    doc = json.loads((tmp_path / "out" / "uncertainty.json").read_text())
+    assert doc["validation_split"] == "all" and doc["validation_samples"] == len(every)
+    assert doc["threshold_m"] == pytest.approx(float(np.quantile(every, 0.99)), rel=1e-5)
+    assert f"quantile of {len(every)} held-out samples" in (tmp_path / "out" / "uncertainty.md").read_text()

@@ -139,8 +139,12 @@ class OfflineData:
         return np.asarray(ds.read(i, ["image"])[0]["image"])
 
     def split(self, name: str) -> list[EpisodeData]:
+        """The episodes of split ``name`` (train, val, test), or every episode for ``"all"`` (a held-out
+        dataset that no model trained on)."""
+        if name == "all":
+            return list(self.episodes)
         if name not in self.splits:
-            raise ValueError(f"unknown split {name!r}; valid: {SPLITS}")
+            raise ValueError(f"unknown split {name!r}; valid: {(*SPLITS, 'all')}")
         return [self.episodes[i] for i in self.splits[name]]
 
     def weathers(self) -> list[str]:
