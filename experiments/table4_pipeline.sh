@@ -99,11 +99,30 @@ stage_release() {  # half-precision, weights-only copies into agents/checkpoints
     $PY -m agents.release "$M/fp_b/best.pt" agents/checkpoints/frame_planner.pt
 }
 stage_table4() {  # the grid: 60 episodes per task per agent, experiments/results/table4/
-    $PY -m experiments.table4 --agents expert vtgnet frame_planner cilrs_pp cilrs --episodes-per-task "${EPISODES:-60}" \
-        --workers "$WORKERS"
+    $PY -m experiments.table4 --agents vtgnet expert cilrs_pp cilrs --episodes-per-task "${EPISODES:-60}" \
+        --workers "$WORKERS" --runs "$RUNS/table4"
+}
+stage_heldout() {  # 20 expert episodes with a seed no model trained on (expert_a's settings): Table II, sigma
+    collect "$D/heldout" --episodes-per-weather 4 --seed 21
+}
+stage_open_loop() {  # Table II on the held-out data: the released VTGNet against the constant-velocity reference
+    $PY -m agents.evaluate --checkpoint agents/checkpoints/vtgnet.pt --data "$D/heldout" --split all \
+        --out "$RUNS/open_loop"
+    cp "$RUNS/open_loop/metrics.md" "$RUNS/open_loop/metrics.csv" experiments/results/vtgnet_open_loop/
+}
+stage_uncertainty() {  # sigma's threshold on the held-out data, failure capture on the grid's VTGNet run, and
+    # the safe-stop on the first SAFE_EPISODES (default 20) episodes per task of the same grid
+    local unc=(--data "$D/heldout" --split all --run "$RUNS/table4/vtgnet" --out experiments/results/uncertainty)
+    $PY -m experiments.uncertainty "${unc[@]}"
+    local t
+    t=$($PY -c "import json; print(json.load(open('experiments/results/uncertainty/uncertainty.json'))['threshold_m'])")
+    $PY -m vtg_gym.benchmark --agent vtgnet --agent-kwargs "{\"safe_stop_sigma_m\": $t}" --seed 0 \
+        --episodes-per-task "${SAFE_EPISODES:-20}" --workers "$WORKERS" --out "$RUNS/safe_stop" --quiet
+    $PY -m experiments.uncertainty "${unc[@]}" --safe-stop-run "$RUNS/safe_stop"
 }
 
-ALL=(expert_a expert_noisy fp_a dagger_1 fp_b vtgnet dagger_vtg vtgnet_v select_vtgnet cilrs cilrs_pp release table4)
+ALL=(expert_a expert_noisy fp_a dagger_1 fp_b vtgnet dagger_vtg vtgnet_v select_vtgnet cilrs cilrs_pp release table4
+     heldout open_loop uncertainty)
 STAGES=("${ALL[@]}")
 [ $# -gt 0 ] && STAGES=("$@")
 for s in "${STAGES[@]}"; do
