@@ -4,13 +4,15 @@
         --run runs/table4/vtgnet [--safe-stop-run runs/uncertainty/safe_stop] --out experiments/results/uncertainty
 
 1. **Threshold**: VTGNet's predicted sigma (the mean standard deviation of its plan's positions, m) on
-   every trajectory sample of the validation split of DATA (``--split all``: every episode of a held-out dataset); the threshold is its ``--quantile``
-   (0.99: one sample in a hundred of normal driving is above it).
+   every trajectory sample of the validation split of DATA (``--split all``: every episode of a held-out
+   dataset); the threshold is its ``--quantile`` (0.99: one sample in a hundred of normal driving is above it).
 2. **Failure capture** on a benchmark run of VTGNet (``--run``, whose episode files trace sigma per
    step): the share of failed episodes (collision or off route) whose sigma exceeded the threshold
    within ``--window-s`` (2 s) before the failure; the paper reports 80%. Timeouts are counted apart.
 3. **False alarms**: on successful episodes, how often sigma rises above the threshold (a rise within
-   1 s of the previous one is the same alarm), per km driven.
+   1 s of the previous one is the same alarm), per km driven; and the share of all 2 s windows of
+   successful driving in which sigma is above the threshold: what a signal that knows nothing would flag.
+   With DATA, the same at several quantiles (``SWEEP_QUANTILES``): the warning's trade-off.
 4. **Safe-stop** (``--safe-stop-run``: the same episodes with ``--agent-kwargs '{"safe_stop_sigma_m": T}'``):
    failures prevented (failed without, succeeded with) and the episodes it turned into timeouts.
 
@@ -107,6 +109,37 @@ def capture(eps: dict[str, dict], threshold: float, window_s: float) -> dict:
             "false_alarms_per_km": alarms / km if km > 0 else float("nan")}
 
 
+#: Quantiles of the threshold's sigma samples at which the trade-off table is drawn.
+SWEEP_QUANTILES = (0.5, 0.75, 0.9, 0.95, 0.99)
+
+
+def normal_window_rate(eps: dict[str, dict], threshold: float, window_s: float, stride_s: float = 1.0) -> float:
+    """Share of the ``window_s`` windows (one every ``stride_s``) of successful episodes in which sigma exceeds
+    ``threshold``: the flag rate of a signal that knows nothing, to set the failure capture beside."""
+    hits, n = 0, 0
+    for e in eps.values():
+        if e["outcome"] != Outcome.SUCCESS:
+            continue
+        t = np.asarray(e["trace"]["time_s"], float)
+        above = np.nan_to_num(np.asarray([np.nan if v is None else v for v in e["trace"]["sigma_m"]], float)) > threshold
+        for start in np.arange(t[0], t[-1] - window_s, stride_s):
+            hits += bool(np.any(above[(t >= start) & (t < start + window_s)]))
+            n += 1
+    return hits / n if n else float("nan")
+
+
+def sweep(eps: dict[str, dict], sigma: np.ndarray, window_s: float) -> list[dict]:
+    """Failure capture, false alarms and the normal-driving window rate at several quantiles of ``sigma``."""
+    rows = []
+    for q in SWEEP_QUANTILES:
+        thr = float(np.quantile(sigma, q))
+        c = capture(eps, thr, window_s)
+        rows.append({"quantile": q, "threshold_m": thr, "flagged_share": c["flagged_share"],
+                     "false_alarms_per_km": c["false_alarms_per_km"],
+                     "normal_window_rate": normal_window_rate(eps, thr, window_s)})
+    return rows
+
+
 def safe_stop_effect(base: dict[str, dict], stop: dict[str, dict]) -> dict:
     common = sorted(set(base) & set(stop))
     prevented = [k for k in common if base[k]["outcome"] in FAILURES and stop[k]["outcome"] == Outcome.SUCCESS]
@@ -141,7 +174,18 @@ def render(doc: dict) -> str:
         lines.append(f"| flagged, {kind} | {v['flagged']} / {v['failures']} |")
     lines += [f"| timeouts (not counted as failures here) | {c['timeouts']} |",
               f"| successful episodes | {c['successes']} ({c['success_km']:.1f} km) |",
-              f"| false alarms on them | {c['false_alarms']} ({c['false_alarms_per_km']:.2f} per km) |", ""]
+              f"| false alarms on them | {c['false_alarms']} ({c['false_alarms_per_km']:.2f} per km) |",
+              f"| {doc['window_s']:.0f} s windows of successful driving above the threshold | "
+              f"{100 * c['normal_window_rate']:.1f}% |", ""]
+    if doc.get("sweep"):
+        lines += ["## The trade-off: other thresholds", "",
+                  f"A failure counts as flagged when sigma exceeds the threshold within {doc['window_s']:.0f} s before it; "
+                  "a signal that warns must flag failures more often than it flags any such window of successful driving.",
+                  "", "| quantile | threshold (m) | failures flagged | windows of normal driving flagged | false alarms per km |",
+                  "|---|---|---|---|---|"]
+        lines += [f"| {r['quantile']:.2f} | {r['threshold_m']:.3f} | {100 * r['flagged_share']:.1f}% | "
+                  f"{100 * r['normal_window_rate']:.1f}% | {r['false_alarms_per_km']:.2f} |" for r in doc["sweep"]]
+        lines.append("")
     if "safe_stop" in doc:
         s = doc["safe_stop"]
         lines += [f"## Safe-stop at sigma > {doc['threshold_m']:.3f} m (`{doc['safe_stop_run']}`)", "",
@@ -170,6 +214,7 @@ def main(argv: list[str] | None = None) -> int:
     args = p.parse_args(argv)
     try:
         doc: dict = {"run": portable(args.run), "window_s": args.window_s, "quantile": args.quantile}
+        sigma = None
         if args.threshold > 0:
             doc["threshold_m"] = args.threshold
         else:
@@ -184,6 +229,9 @@ def main(argv: list[str] | None = None) -> int:
             doc["validation_sigma_median_m"] = float(np.median(sigma))
         base = load_episodes(args.run)
         doc["capture"] = capture(base, doc["threshold_m"], args.window_s)
+        doc["capture"]["normal_window_rate"] = normal_window_rate(base, doc["threshold_m"], args.window_s)
+        if sigma is not None:
+            doc["sweep"] = sweep(base, sigma, args.window_s)
         if args.safe_stop_run:
             doc["safe_stop_run"] = portable(args.safe_stop_run)
             doc["safe_stop"] = safe_stop_effect(base, load_episodes(args.safe_stop_run))

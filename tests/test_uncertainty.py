@@ -11,7 +11,8 @@ import vtg_gym  # noqa: F401
 from agents.registry import get as get_model
 from agents.train.checkpoint import save_checkpoint
 from agents_helpers import fixture_dataset, scratch_dir, tiny_config
-from experiments.uncertainty import alarm_times, capture, main, safe_stop_effect, validation_sigma
+from experiments.uncertainty import (SWEEP_QUANTILES, alarm_times, capture, main, normal_window_rate, safe_stop_effect,
+                                     sweep, validation_sigma)
 from vtg_gym.agent import make_agent
 
 
@@ -42,6 +43,21 @@ def test_capture_counts_flags_before_failures_and_alarms_per_km():
     stop = dict(eps, **{"A/0000": _episode("A", 0, "success", [0.1] * 3), "A/0002": _episode("A", 2, "timeout", [0.1])})
     s = safe_stop_effect(eps, stop)
     assert (s["failures_prevented"], s["new_timeouts"], s["successes_lost"]) == (1, 1, 1)
+
+
+def test_normal_window_rate_and_the_threshold_sweep():
+    sigma = [0.1] * 20
+    sigma[2] = 0.9  # t = 1.0 s of a 10 s successful episode: in the windows starting at 0 and 1 s of the 8
+    eps = {"A/0000": _episode("A", 0, "success", sigma),
+           "A/0001": _episode("A", 1, "collision", [0.1] * 6 + [0.5], collision="static")}
+    assert normal_window_rate(eps, 0.5, 2.0) == pytest.approx(2 / 8)
+    assert normal_window_rate(eps, 0.95, 2.0) == 0.0
+    rows = sweep(eps, np.linspace(0.0, 1.0, 101), 2.0)
+    assert [r["quantile"] for r in rows] == list(SWEEP_QUANTILES)
+    assert rows[0]["threshold_m"] == pytest.approx(0.5) and rows[-1]["threshold_m"] == pytest.approx(0.99)
+    assert rows[0]["flagged_share"] == 0.0  # 0.5 is not above 0.5
+    low = sweep(eps, np.full(10, 0.2), 2.0)[0]
+    assert low["flagged_share"] == 1.0 and low["normal_window_rate"] == pytest.approx(2 / 8)
 
 
 def test_cli_on_a_run_directory(tmp_path):
@@ -104,3 +120,4 @@ def test_threshold_from_validation_or_from_a_held_out_dataset(tmp_path):
     assert doc["validation_split"] == "all" and doc["validation_samples"] == len(every)
     assert doc["threshold_m"] == pytest.approx(float(np.quantile(every, 0.99)), rel=1e-5)
     assert f"quantile of {len(every)} held-out samples" in (tmp_path / "out" / "uncertainty.md").read_text()
+    assert [r["quantile"] for r in doc["sweep"]] == list(SWEEP_QUANTILES)
