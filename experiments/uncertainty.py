@@ -12,7 +12,8 @@
 3. **False alarms**: on successful episodes, how often sigma rises above the threshold (a rise within
    1 s of the previous one is the same alarm), per km driven; and the share of all 2 s windows of
    successful driving in which sigma is above the threshold: what a signal that knows nothing would flag.
-   With DATA, the same at several quantiles (``SWEEP_QUANTILES``): the warning's trade-off.
+   With DATA, the same at several quantiles (``SWEEP_QUANTILES``): the warning's trade-off; and sigma by
+   speed, against where the failures' last 2 s fall.
 4. **Safe-stop** (``--safe-stop-run``: the same episodes with ``--agent-kwargs '{"safe_stop_sigma_m": T}'``):
    failures prevented (failed without, succeeded with) and the episodes it turned into timeouts.
 
@@ -140,6 +141,31 @@ def sweep(eps: dict[str, dict], sigma: np.ndarray, window_s: float) -> list[dict
     return rows
 
 
+#: Speed bins [m/s] of the sigma-by-speed table (the benchmark's target speed is 40 km/h, 11.1 m/s).
+SPEED_EDGES = (0.0, 0.5, 3.0, 7.0, 9.0, float("inf"))
+
+
+def sigma_by_speed(eps: dict[str, dict], threshold: float) -> list[dict]:
+    """Every step of every episode by the vehicle's speed: share of steps, median sigma, share above
+    ``threshold``, and the share of the failures' last 2 s that fall in the bin (where a warning is needed)."""
+    sig, speed, last = [], [], []
+    for e in eps.values():
+        t = np.asarray(e["trace"]["time_s"], float)
+        sig.append(np.asarray([np.nan if v is None else v for v in e["trace"]["sigma_m"]], float))
+        speed.append(np.asarray(e["trace"]["speed"], float))
+        last.append((t >= float(e["time_s"]) - 2.0) & (e["outcome"] in FAILURES))
+    s, v, f = np.concatenate(sig), np.concatenate(speed), np.concatenate(last)
+    ok = ~np.isnan(s)
+    rows = []
+    for lo, hi in zip(SPEED_EDGES[:-1], SPEED_EDGES[1:]):
+        m = ok & (v >= lo) & (v < hi)
+        rows.append({"speed_lo": lo, "speed_hi": hi, "step_share": float(m.sum() / max(ok.sum(), 1)),
+                     "median_sigma_m": float(np.median(s[m])) if m.any() else float("nan"),
+                     "above_share": float(np.mean(s[m] > threshold)) if m.any() else float("nan"),
+                     "failure_window_share": float((m & f).sum() / max((ok & f).sum(), 1))})
+    return rows
+
+
 def safe_stop_effect(base: dict[str, dict], stop: dict[str, dict]) -> dict:
     common = sorted(set(base) & set(stop))
     prevented = [k for k in common if base[k]["outcome"] in FAILURES and stop[k]["outcome"] == Outcome.SUCCESS]
@@ -185,6 +211,13 @@ def render(doc: dict) -> str:
                   "|---|---|---|---|---|"]
         lines += [f"| {r['quantile']:.2f} | {r['threshold_m']:.3f} | {100 * r['flagged_share']:.1f}% | "
                   f"{100 * r['normal_window_rate']:.1f}% | {r['false_alarms_per_km']:.2f} |" for r in doc["sweep"]]
+        lines.append("")
+    if doc.get("by_speed"):
+        lines += ["## Sigma by speed (every step of the run)", "",
+                  "| speed (m/s) | steps | median sigma (m) | steps above the threshold | failures' last 2 s |",
+                  "|---|---|---|---|---|"]
+        lines += [f"| {r['speed_lo']:g}-{r['speed_hi']:g} | {100 * r['step_share']:.1f}% | {r['median_sigma_m']:.3f} | "
+                  f"{100 * r['above_share']:.2f}% | {100 * r['failure_window_share']:.1f}% |" for r in doc["by_speed"]]
         lines.append("")
     if "safe_stop" in doc:
         s = doc["safe_stop"]
@@ -232,6 +265,7 @@ def main(argv: list[str] | None = None) -> int:
         doc["capture"]["normal_window_rate"] = normal_window_rate(base, doc["threshold_m"], args.window_s)
         if sigma is not None:
             doc["sweep"] = sweep(base, sigma, args.window_s)
+        doc["by_speed"] = sigma_by_speed(base, doc["threshold_m"])
         if args.safe_stop_run:
             doc["safe_stop_run"] = portable(args.safe_stop_run)
             doc["safe_stop"] = safe_stop_effect(base, load_episodes(args.safe_stop_run))

@@ -12,7 +12,7 @@ from agents.registry import get as get_model
 from agents.train.checkpoint import save_checkpoint
 from agents_helpers import fixture_dataset, scratch_dir, tiny_config
 from experiments.uncertainty import (SWEEP_QUANTILES, alarm_times, capture, main, normal_window_rate, safe_stop_effect,
-                                     sweep, validation_sigma)
+                                     sigma_by_speed, sweep, validation_sigma)
 from vtg_gym.agent import make_agent
 
 
@@ -58,6 +58,17 @@ def test_normal_window_rate_and_the_threshold_sweep():
     assert rows[0]["flagged_share"] == 0.0  # 0.5 is not above 0.5
     low = sweep(eps, np.full(10, 0.2), 2.0)[0]
     assert low["flagged_share"] == 1.0 and low["normal_window_rate"] == pytest.approx(2 / 8)
+
+
+def test_sigma_by_speed_bins_every_step_and_the_failures_last_seconds():
+    stopped = _episode("A", 0, "success", [2.0, 2.0, 0.1, 0.1])
+    stopped["trace"]["speed"] = [0.0, 0.0, 10.0, 10.0]
+    crash = _episode("A", 1, "collision", [0.2] * 8, collision="static")  # 4 s at 5 m/s, the last 2 s a failure's
+    rows = {r["speed_lo"]: r for r in sigma_by_speed({"a": stopped, "b": crash}, threshold=1.0)}
+    assert rows[0.0]["step_share"] == pytest.approx(2 / 12) and rows[0.0]["above_share"] == 1.0
+    assert rows[3.0]["step_share"] == pytest.approx(8 / 12) and rows[3.0]["median_sigma_m"] == pytest.approx(0.2)
+    assert rows[3.0]["failure_window_share"] == 1.0 and rows[9.0]["above_share"] == 0.0
+    assert sum(r["step_share"] for r in rows.values()) == pytest.approx(1.0)
 
 
 def test_cli_on_a_run_directory(tmp_path):
