@@ -48,26 +48,40 @@ def render(results: dict[str, dict], walls: dict[str, float | None], episodes: i
             lines.append(f"| {agent} | {t} | {100 * r['success_rate']:.1f} | {100 * r['route_completion']:.1f} | "
                          f"{c['static']} | {c['vehicle']} | {c['pedestrian']} | {r['timeouts']} | "
                          f"{r.get('off_route', 0)} |")
-    lines += ["", "Wall time of each agent's grid run (this invocation; 0 when every episode was already done; "
-              "kept: a row kept from an earlier run by --keep): "
+    lines += ["", "Wall time of each agent's grid run (summed over the invocations that ran its episodes, resumed "
+              "ones included; kept: a row kept from an earlier run by --keep): "
               + ", ".join(f"{a} kept" if w is None else f"{a} {w / 60:.1f} min" for a, w in walls.items()), ""]
     return "\n".join(lines)
 
 
+#: File in a row's run directory that sums the wall time [s] of every invocation that ran episodes.
+WALL_FILE = "wall_s_total.txt"
+
+
+def add_wall_time(run_dir: Path, wall_s: float) -> float:
+    """Add ``wall_s`` to the run directory's total (resumed invocations included) and return the total [s]."""
+    path = run_dir / WALL_FILE
+    total = (float(path.read_text()) if path.exists() else 0.0) + wall_s
+    path.write_text(f"{total:.1f}\n")
+    return total
+
+
 def run_row(label: str, cfg: BenchmarkConfig, runs: str | Path, out: Path, workers: int,
-            progress: bool) -> tuple[dict, float]:
+            progress: bool) -> tuple[dict, float, float]:
     """Run (or resume) one row's grid into ``RUNS/label``, copy its results.json and episodes.csv to
-    ``OUT/label`` and print its table; returns the results and this invocation's wall time [s] (0 when
-    every episode was already done). Ctrl-C propagates: a rerun continues."""
+    ``OUT/label`` and print its table; returns the results, this invocation's wall time [s] (0 when
+    every episode was already done) and the run's total over all invocations. Ctrl-C propagates: a
+    rerun continues."""
     run_dir = Path(runs) / label
     t0 = time.perf_counter()
     run = run_benchmark(run_dir, cfg, workers=workers, progress=progress)
     wall = time.perf_counter() - t0 if run["episodes_run"] else 0.0
+    total = add_wall_time(run_dir, wall)
     (out / label).mkdir(parents=True, exist_ok=True)
     for name in ("results.json", "episodes.csv"):
         shutil.copyfile(run_dir / name, out / label / name)
     print(format_table(label, run["results"]))
-    return run["results"], wall
+    return run["results"], wall, total
 
 
 def parse_checkpoints(items: list[str]) -> dict[str, str]:
@@ -116,7 +130,7 @@ def main(argv: list[str] | None = None) -> int:
         cfg = BenchmarkConfig(agent=agent, agent_kwargs=kwargs, tasks=tuple(TASKS),
                               episodes_per_task=args.episodes_per_task, seed=args.seed)
         try:
-            results[agent], walls[agent] = run_row(agent, cfg, args.runs, out, args.workers, not args.quiet)
+            results[agent], wall, walls[agent] = run_row(agent, cfg, args.runs, out, args.workers, not args.quiet)
         except KeyboardInterrupt:
             print("interrupted: rerun the same command to continue", file=sys.stderr)
             return 130
@@ -124,7 +138,8 @@ def main(argv: list[str] | None = None) -> int:
         if "checkpoint" in doc["agent_kwargs"]:
             doc["agent_kwargs"]["checkpoint"] = portable(doc["agent_kwargs"]["checkpoint"])
         (out / agent / "run.json").write_text(json.dumps(
-            {"benchmark": doc, "wall_s_this_invocation": round(walls[agent], 1)}, indent=2))
+            {"benchmark": doc, "wall_s_this_invocation": round(wall, 1), "wall_s_total": round(walls[agent], 1)},
+            indent=2))
     order = table_order(out, "table4.md", list(results)) if args.keep else list(results)
     results = {label: results[label] for label in order}
     text = render(results, {label: walls[label] for label in order}, args.episodes_per_task)

@@ -25,6 +25,9 @@ def test_table4_on_a_tiny_expert_run(tmp_path, capsys):
     assert main(["--agents", "expert", "--episodes-per-task", "1", "--workers", "1", "--runs", str(runs),
                  "--out", str(out), "--quiet"]) == 0
     assert (out / "table4.md").read_text().split("Wall time")[0] == text.split("Wall time")[0]
+    run = json.loads((out / "expert" / "run.json").read_text())  # the rerun ran nothing; the total stays
+    assert run["wall_s_this_invocation"] == 0.0 and run["wall_s_total"] > 0
+    assert float((runs / "expert" / "wall_s_total.txt").read_text()) == run["wall_s_total"]
 
 
 def test_bad_checkpoint_option(capsys):
