@@ -169,14 +169,15 @@ def main(argv: list[str] | None = None) -> int:
         cfg = BenchmarkConfig(agent="sb3", agent_kwargs={"path": str(path)}, tasks=tuple(args.tasks),
                               episodes_per_task=args.episodes_per_task, seed=args.seed)
         try:
-            results[label], walls[label] = run_row(label, cfg, args.runs, out, args.workers, not args.quiet)
+            results[label], wall, walls[label] = run_row(label, cfg, args.runs, out, args.workers, not args.quiet)
         except KeyboardInterrupt:
             print("interrupted: rerun the same command to continue", file=sys.stderr)
             return 130
         costs[label] = training_cost(path)
         (out / label / "run.json").write_text(json.dumps(
             {"model": portable(path), "episodes_per_task": args.episodes_per_task, "seed": args.seed,
-             "training_cost": costs[label], "wall_s_this_invocation": round(walls[label], 1)}, indent=2))
+             "training_cost": costs[label], "wall_s_this_invocation": round(wall, 1),
+             "wall_s_total": round(walls[label], 1)}, indent=2))
     text = render(results, walls, args.episodes_per_task) + "\n" + cost_table(costs)
     if plot_curves(rows, out / "learning_curves.png") or (kept and (out / "learning_curves.png").exists()):
         text += "\n![learning curves](learning_curves.png)\n"
