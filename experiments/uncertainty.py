@@ -29,6 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
+from agents.data.splits import EVAL_SPLITS
 from experiments.paths import portable
 from vtg_gym.outcome import CRASHES, Outcome
 
@@ -80,12 +81,17 @@ def alarm_times(t: np.ndarray, sigma: np.ndarray, threshold: float, merge_s: flo
     return out
 
 
+def sigma_trace(episode: dict) -> np.ndarray:
+    """An episode's sigma per step [m], NaN where the agent had no plan yet (``None`` in the JSON)."""
+    return np.asarray([np.nan if v is None else v for v in episode["trace"]["sigma_m"]], float)
+
+
 def capture(eps: dict[str, dict], threshold: float, window_s: float) -> dict:
     failed = [e for e in eps.values() if e["outcome"] in FAILURES]
     flagged = []
     for e in failed:
         t = np.asarray(e["trace"]["time_s"], float)
-        s = np.asarray([np.nan if v is None else v for v in e["trace"]["sigma_m"]], float)
+        s = sigma_trace(e)
         end = float(e["time_s"])
         recent = t >= end - window_s
         flagged.append(bool(np.any(np.nan_to_num(s[recent]) > threshold)))
@@ -93,7 +99,7 @@ def capture(eps: dict[str, dict], threshold: float, window_s: float) -> dict:
     alarms, km = 0, 0.0
     for e in ok:
         t = np.asarray(e["trace"]["time_s"], float)
-        s = np.asarray([np.nan if v is None else v for v in e["trace"]["sigma_m"]], float)
+        s = sigma_trace(e)
         alarms += len(alarm_times(t, s, threshold))
         km += float(e["trace"]["route_progress_m"][-1]) / 1000.0
     by_kind: dict[str, list[int]] = {}
@@ -122,7 +128,7 @@ def normal_window_rate(eps: dict[str, dict], threshold: float, window_s: float, 
         if e["outcome"] != Outcome.SUCCESS:
             continue
         t = np.asarray(e["trace"]["time_s"], float)
-        above = np.nan_to_num(np.asarray([np.nan if v is None else v for v in e["trace"]["sigma_m"]], float)) > threshold
+        above = np.nan_to_num(sigma_trace(e)) > threshold
         for start in np.arange(t[0], t[-1] - window_s, stride_s):
             hits += bool(np.any(above[(t >= start) & (t < start + window_s)]))
             n += 1
@@ -145,15 +151,16 @@ def sweep(eps: dict[str, dict], sigma: np.ndarray, window_s: float) -> list[dict
 SPEED_EDGES = (0.0, 0.5, 3.0, 7.0, 9.0, float("inf"))
 
 
-def sigma_by_speed(eps: dict[str, dict], threshold: float) -> list[dict]:
+def sigma_by_speed(eps: dict[str, dict], threshold: float, window_s: float = 2.0) -> list[dict]:
     """Every step of every episode by the vehicle's speed: share of steps, median sigma, share above
-    ``threshold``, and the share of the failures' last 2 s that fall in the bin (where a warning is needed)."""
+    ``threshold``, and the share of the failures' last ``window_s`` that fall in the bin (where a warning
+    is needed)."""
     sig, speed, last = [], [], []
     for e in eps.values():
         t = np.asarray(e["trace"]["time_s"], float)
-        sig.append(np.asarray([np.nan if v is None else v for v in e["trace"]["sigma_m"]], float))
+        sig.append(sigma_trace(e))
         speed.append(np.asarray(e["trace"]["speed"], float))
-        last.append((t >= float(e["time_s"]) - 2.0) & (e["outcome"] in FAILURES))
+        last.append((t >= float(e["time_s"]) - window_s) & (e["outcome"] in FAILURES))
     s, v, f = np.concatenate(sig), np.concatenate(speed), np.concatenate(last)
     ok = ~np.isnan(s)
     rows = []
@@ -214,7 +221,8 @@ def render(doc: dict) -> str:
         lines.append("")
     if doc.get("by_speed"):
         lines += ["## Sigma by speed (every step of the run)", "",
-                  "| speed (m/s) | steps | median sigma (m) | steps above the threshold | failures' last 2 s |",
+                  "| speed (m/s) | steps | median sigma (m) | steps above the threshold | "
+                  f"failures' last {doc['window_s']:.0f} s |",
                   "|---|---|---|---|---|"]
         lines += [f"| {r['speed_lo']:g}-{r['speed_hi']:g} | {100 * r['step_share']:.1f}% | {r['median_sigma_m']:.3f} | "
                   f"{100 * r['above_share']:.2f}% | {100 * r['failure_window_share']:.1f}% |" for r in doc["by_speed"]]
@@ -237,7 +245,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--checkpoint", default="", help="the VTGNet checkpoint ('' = the released one)")
     p.add_argument("--data", nargs="*", default=[], help="dataset directories (the model's), for the threshold")
     p.add_argument("--threshold", type=float, default=0.0, help="use this sigma threshold [m] instead")
-    p.add_argument("--split", default="val", choices=("train", "val", "test", "all"),
+    p.add_argument("--split", default="val", choices=EVAL_SPLITS,
                    help="which episodes of DATA set the threshold ('all': a held-out dataset)")
     p.add_argument("--quantile", type=float, default=0.99, help="validation quantile of sigma for the threshold")
     p.add_argument("--run", required=True, help="benchmark run directory of VTGNet")
@@ -265,7 +273,7 @@ def main(argv: list[str] | None = None) -> int:
         doc["capture"]["normal_window_rate"] = normal_window_rate(base, doc["threshold_m"], args.window_s)
         if sigma is not None:
             doc["sweep"] = sweep(base, sigma, args.window_s)
-        doc["by_speed"] = sigma_by_speed(base, doc["threshold_m"])
+        doc["by_speed"] = sigma_by_speed(base, doc["threshold_m"], args.window_s)
         if args.safe_stop_run:
             doc["safe_stop_run"] = portable(args.safe_stop_run)
             doc["safe_stop"] = safe_stop_effect(base, load_episodes(args.safe_stop_run))

@@ -16,7 +16,7 @@ import numpy as np
 import torch
 
 from agents.data.frames import cached_model_frames
-from agents.data.splits import SPLITS, split_episodes
+from agents.data.splits import EVAL_SPLITS, SPLITS, split_episodes
 from agents.data.windows import EpisodeWindows, episode_windows
 
 
@@ -144,7 +144,7 @@ class OfflineData:
         if name == "all":
             return list(self.episodes)
         if name not in self.splits:
-            raise ValueError(f"unknown split {name!r}; valid: {(*SPLITS, 'all')}")
+            raise ValueError(f"unknown split {name!r}; valid: {EVAL_SPLITS}")
         return [self.episodes[i] for i in self.splits[name]]
 
     def weathers(self) -> list[str]:

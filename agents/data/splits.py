@@ -12,6 +12,8 @@ from collections.abc import Sequence
 import numpy as np
 
 SPLITS = ("train", "val", "test")
+#: What evaluation can score: a split, or "all" (every episode of a held-out dataset no model trained on).
+EVAL_SPLITS = (*SPLITS, "all")
 
 
 def split_sizes(n: int, ratios: Sequence[float]) -> list[int]:
