@@ -1,13 +1,22 @@
-"""VTGNet's decision time per control step: the rolling feature buffer against a naive 12-frame pass.
+"""VTGNet's decision time per control step: the driving planners against a naive 12-frame pass.
 
     python -m experiments.bench_driving [--checkpoint PATH] [--steps 300] [--threads 1]
 
-Both planners see the same stream of camera frames, poses and commands (a straight drive with a
-command switch every 60 steps); the naive one re-encodes all 12 frames of the window every step
-(``model(images[1,12,3,H,W], motions, command)``), the driving planner (``agents.driving``) encodes the
-newest frame only. Their plans are checked to agree. Prints the median and 95th-percentile time per
-step of each, the CNN frames encoded per step, and ``rolling buffer speedup: <r>x``. The default model
-is the released VTGNet (``agents/checkpoints/vtgnet.pt``), else a fresh one at the released size.
+Three planners see the same stream of camera frames, poses and commands (a straight drive with a
+command switch every 60 steps), in turn at each step:
+
+* ``naive 12-frame``: the model's forward on the whole window every step
+  (``model(images[1,12,3,H,W], motions, command)``: 12 CNN passes);
+* ``rolling buffer``: ``agents.driving.TrajectoryPlanner`` on the model itself: the newest frame's
+  CNN pass only, the rest from its buffer;
+* ``fused``: the same planner on ``agents.driving.fused_vtgnet.FusedVTGNet`` (what the driving agent
+  uses for VTGNet): batch norms folded, affine chains composed, the LSTM's per-frame input
+  projection kept in the buffer, oneDNN-fused TorchScript.
+
+Their plans are checked to agree. Prints each planner's median and 95th-percentile time per step,
+the CNN frames encoded per step, the largest plan difference, and each planner's speedup over the
+naive pass, ending with ``fused speedup: <r>x``. The default model is the released VTGNet
+(``agents/checkpoints/vtgnet.pt``), else a fresh one at the released size.
 """
 
 from __future__ import annotations
@@ -21,6 +30,7 @@ import torch
 from agents.data.frames import to_model_frames
 from agents.dataclass_cli import parse
 from agents.driving import MotionHistory, TrajectoryPlanner
+from agents.driving.fused_vtgnet import can_fuse
 from agents.trajectory.spec import PAST_OFFSETS
 
 
@@ -58,6 +68,7 @@ def run(cfg: BenchDrivingConfig) -> float:
     torch.set_num_threads(cfg.threads)
     torch.set_flush_denormal(True)
     model, what = load(cfg)
+    fused = TrajectoryPlanner(model, fused=True) if can_fuse(model) else None
     for enc in model.modules():
         if hasattr(enc, "set_fast_cpu"):
             enc.set_fast_cpu(cfg.fast_cpu)
@@ -65,18 +76,23 @@ def run(cfg: BenchDrivingConfig) -> float:
     rng = np.random.default_rng(cfg.seed)
     images = rng.integers(0, 256, (cfg.steps, 88, 200, 3), dtype=np.uint8)
     commands = [(k // 60) % 3 for k in range(cfg.steps)]
-    planner = TrajectoryPlanner(model)
-    planner.reset()
+    planners = {"rolling buffer": TrajectoryPlanner(model)}
+    if fused is not None:
+        planners["fused"] = fused
+    for p in planners.values():
+        p.reset()
     history = MotionHistory()
     frames: list[torch.Tensor] = []
-    times = {"rolling buffer": [], "naive 12-frame": []}
-    worst = 0.0
+    times: dict[str, list[float]] = {"naive 12-frame": [], **{name: [] for name in planners}}
+    worst = {name: 0.0 for name in planners}
     with torch.no_grad():
         for k in range(cfg.steps):
             x, yaw, v = 0.5 * k, 0.0, 7.5
-            t0 = time.perf_counter()
-            fast = planner.step(images[k], x, 0.0, yaw, v, commands[k])
-            times["rolling buffer"].append(time.perf_counter() - t0)
+            plans = {}
+            for name, planner in planners.items():
+                t0 = time.perf_counter()
+                plans[name] = planner.step(images[k], x, 0.0, yaw, v, commands[k])
+                times[name].append(time.perf_counter() - t0)
             t0 = time.perf_counter()
             frames.append(to_model_frames(images[k:k + 1], h, w)[0])
             history.push(x, 0.0, yaw, v)
@@ -85,19 +101,26 @@ def run(cfg: BenchDrivingConfig) -> float:
             motions = torch.from_numpy(history.window()).unsqueeze(0)
             slow = model(window, motions, torch.tensor([commands[k]]))
             times["naive 12-frame"].append(time.perf_counter() - t0)
-            worst = max(worst, float((fast.trajectory - slow.trajectory).abs().max()))
+            for name, out in plans.items():
+                worst[name] = max(worst[name], float((out.trajectory - slow.trajectory).abs().max()))
             if len(frames) > 23:
                 frames.pop(0)
-    print(f"model: {what}; input {h}x{w}; {cfg.threads} thread(s); fast_cpu={cfg.fast_cpu}; {cfg.steps} steps")
+    print(f"model: {what}; input {h}x{w}; {cfg.threads} thread(s); fast_cpu={cfg.fast_cpu} (rolling buffer "
+          f"and naive); {cfg.steps} steps")
+    if fused is None:
+        print("fused: not available for this model (only the full VTGNet is fused)")
     med = {}
     for name, ts in times.items():
         ts_ms = 1000 * np.asarray(ts[5:])
         med[name] = float(np.median(ts_ms))
         print(f"{name:>15}: median {med[name]:6.2f} ms/step, p95 {np.percentile(ts_ms, 95):6.2f} ms/step")
-    print(f"CNN frames per step: rolling buffer {planner.features.encoded_frames / cfg.steps:.2f}, naive 12")
-    print(f"largest plan difference between the two: {worst:.2e} m")
-    ratio = med["naive 12-frame"] / med["rolling buffer"]
-    print(f"rolling buffer speedup: {ratio:.2f}x")
+    for name, planner in planners.items():
+        print(f"{name}: {planner.features.encoded_frames / cfg.steps:.2f} CNN frames per step (naive 12); "
+              f"largest plan difference from the naive pass {worst[name]:.2e} m")
+    ratio = 0.0
+    for name in planners:
+        ratio = med["naive 12-frame"] / med[name]
+        print(f"{name} speedup: {ratio:.2f}x")
     return ratio
 
 

@@ -23,6 +23,7 @@ import torch
 
 from agents.closed_loop.tracker import TRAJECTORY_DT_S, TrajectoryTracker, YawRate, gains_for
 from agents.data.frames import to_model_frames
+from agents.driving.fused_vtgnet import can_fuse
 from agents.driving.planner import planner_for
 from agents.registry import get as get_model
 from agents.release import released
@@ -44,13 +45,18 @@ class TrajectoryAgent:
     straight_history: windowed models only: feed straight driving at the current speed instead of the
         observed past motion (see ``agents.driving.planner.TrajectoryPlanner``).
     current_frame_only: windowed models only: the current frame's features in all 12 frame slots.
+    fused: plan with VTGNet's fused inference copy (``agents.driving.fused_vtgnet``: the same plans up
+        to float rounding, about half the time per step). None (the default): fused when the model is
+        the full VTGNet, unfused for every other model; True: fused, or an error naming why not;
+        False: the model's own forward (how the Table IV rows of stop 29 were driven).
     """
 
     needs_camera = True
     SAFE_STOP_DECEL_M_S2 = 4.0
 
     def __init__(self, checkpoint: str = "", threads: int = 1, safe_stop_sigma_m: float = 0.0,
-                 release: str = "vtgnet", straight_history: bool = False, current_frame_only: bool = False):
+                 release: str = "vtgnet", straight_history: bool = False, current_frame_only: bool = False,
+                 fused: bool | None = None):
         if safe_stop_sigma_m < 0:
             raise ValueError(f"safe_stop_sigma_m must be >= 0 (0: off), got {safe_stop_sigma_m}")
         self.safe_stop_sigma_m = float(safe_stop_sigma_m)
@@ -59,11 +65,16 @@ class TrajectoryAgent:
         checkpoint = checkpoint or str(released(release))
         self.model, doc = load_model(checkpoint)
         self.model_name = doc["model"]["name"]
-        try:
-            self.planner = planner_for(self.model, get_model(self.model_name).task, straight_history,
-                                       current_frame_only)
-        except ValueError:
-            raise ValueError(f"{checkpoint} holds {self.model_name!r}, not a trajectory model (use --agent cilrs)") from None
+        task = get_model(self.model_name).task
+        if task not in ("trajectory", "frame"):
+            raise ValueError(f"{checkpoint} holds {self.model_name!r}, not a trajectory model (use --agent cilrs)")
+        if fused is None:
+            fused = can_fuse(self.model)
+        elif fused and not can_fuse(self.model):
+            raise ValueError(f"fused=True needs the full VTGNet (variant M0); {checkpoint} holds "
+                             f"{self.model_name!r}: pass fused=false or leave it unset")
+        self.fused = bool(fused)
+        self.planner = planner_for(self.model, task, straight_history, current_frame_only, self.fused)
         self.tracker: TrajectoryTracker | None = None
         self.last_plan: np.ndarray | None = None
         self.last_plan_sigma_m: np.ndarray | None = None

@@ -25,10 +25,21 @@ class TrajectoryPlanner:
     observed past motion (what ``--history-dropout`` trains on): the plan then rests on the frames and
     the speed alone (a check of the copycat problem). ``current_frame_only=True`` fills all 12 frame
     slots with the current frame's features: with both, the model plans from the current frame and
-    speed alone, as the frame planner does (a check of what the past frames do in closed loop)."""
+    speed alone, as the frame planner does (a check of what the past frames do in closed loop).
+    ``fused=True`` plans with ``agents.driving.fused_vtgnet.FusedVTGNet``, an inference-only copy of
+    a VTGNet (batch norms folded, affine chains composed, TorchScript): the same plans up to float
+    rounding in about half the time per step (``python -m experiments.bench_driving --fused``)."""
 
-    def __init__(self, model: torch.nn.Module, straight_history: bool = False, current_frame_only: bool = False):
+    def __init__(self, model: torch.nn.Module, straight_history: bool = False, current_frame_only: bool = False,
+                 fused: bool = False):
         self.model = model.eval()
+        self.fused = bool(fused)
+        if self.fused:
+            from agents.driving.fused_vtgnet import FusedVTGNet
+
+            self.net = FusedVTGNet(model)
+        else:
+            self.net = self.model
         self.straight_history = bool(straight_history)
         self.current_frame_only = bool(current_frame_only)
         cfg = model.config
@@ -37,7 +48,7 @@ class TrajectoryPlanner:
         self.motion = MotionHistory()
 
     def _encode(self, branch: int, frames: torch.Tensor) -> torch.Tensor:
-        return self.model.encode(branch, frames)
+        return self.net.encode(branch, frames)
 
     def reset(self) -> None:
         self.features.reset()
@@ -57,7 +68,7 @@ class TrajectoryPlanner:
             from agents.train.tasks import straight_history
 
             motions = straight_history(motions, torch.ones(1, dtype=torch.bool))
-        return self.model.decode(int(command), feats, motions)
+        return self.net.decode(int(command), feats, motions)
 
 
 class FramePlannerDriver:
@@ -79,12 +90,14 @@ class FramePlannerDriver:
 
 
 def planner_for(model: torch.nn.Module, task: str, straight_history: bool = False,
-                current_frame_only: bool = False) -> TrajectoryPlanner | FramePlannerDriver:
+                current_frame_only: bool = False, fused: bool = False) -> TrajectoryPlanner | FramePlannerDriver:
     """The driving-time planner of a trajectory model, by its registered ``task``
     (``agents.registry.ModelSpec.task``): windowed ("trajectory": VTGNet, baselines) or single-frame
-    ("frame": no history, so ``straight_history`` and ``current_frame_only`` do not apply)."""
+    ("frame": no history, so ``straight_history``, ``current_frame_only`` and ``fused`` do not apply)."""
     if task == "trajectory":
-        return TrajectoryPlanner(model, straight_history, current_frame_only)
+        return TrajectoryPlanner(model, straight_history, current_frame_only, fused)
     if task == "frame":
+        if fused:
+            raise ValueError(f"fused applies to VTGNet only, not to {type(model).__name__} (a frame model)")
         return FramePlannerDriver(model)
     raise ValueError(f"{type(model).__name__} ({task} model) is not a trajectory model")
