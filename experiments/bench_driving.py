@@ -54,10 +54,10 @@ def load(cfg: BenchDrivingConfig):
     from agents.release import RELEASED
     from agents.train.checkpoint import load_model
 
-    path = cfg.checkpoint or (str(RELEASED["vtgnet"]) if RELEASED["vtgnet"].is_file() else "")
-    if path:
-        model, _ = load_model(path)
-        return model, path
+    if cfg.checkpoint:
+        return load_model(cfg.checkpoint)[0], cfg.checkpoint
+    if RELEASED["vtgnet"].is_file():
+        return load_model(RELEASED["vtgnet"])[0], "the released VTGNet (agents/checkpoints/vtgnet.pt)"
     from agents.vtgnet import VTGNet, VTGNetConfig
 
     torch.manual_seed(cfg.seed)

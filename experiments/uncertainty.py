@@ -13,7 +13,9 @@
    1 s of the previous one is the same alarm), per km driven; and the share of all 2 s windows of
    successful driving in which sigma is above the threshold: what a signal that knows nothing would flag.
    With DATA, the same at several quantiles (``SWEEP_QUANTILES``): the warning's trade-off; and sigma by
-   speed, against where the failures' last 2 s fall.
+   speed, against where the failures' last 2 s fall. ``--signals``: the same trade-off for other traced
+   signals (``SIGNALS``: the near-term lateral sigma, the plan's jump between steps), at quantiles of
+   each over the run's own successful driving.
 4. **Safe-stop** (``--safe-stop-run``: the same episodes with ``--agent-kwargs '{"safe_stop_sigma_m": T}'``):
    failures prevented (failed without, succeeded with) and the episodes it turned into timeouts.
 
@@ -81,17 +83,21 @@ def alarm_times(t: np.ndarray, sigma: np.ndarray, threshold: float, merge_s: flo
     return out
 
 
-def sigma_trace(episode: dict) -> np.ndarray:
-    """An episode's sigma per step [m], NaN where the agent had no plan yet (``None`` in the JSON)."""
-    return np.asarray([np.nan if v is None else v for v in episode["trace"]["sigma_m"]], float)
+def sigma_trace(episode: dict, signal: str = "sigma_m") -> np.ndarray:
+    """An episode's ``signal`` per step (sigma [m] by default), NaN where the agent had none yet
+    (``None`` in the JSON)."""
+    if signal not in episode["trace"]:
+        raise ValueError(f"episode {episode['task']}/{episode['index']} has no {signal!r} trace (it has "
+                         f"{sorted(episode['trace'])}): rerun the benchmark with this version of the agent")
+    return np.asarray([np.nan if v is None else v for v in episode["trace"][signal]], float)
 
 
-def capture(eps: dict[str, dict], threshold: float, window_s: float) -> dict:
+def capture(eps: dict[str, dict], threshold: float, window_s: float, signal: str = "sigma_m") -> dict:
     failed = [e for e in eps.values() if e["outcome"] in FAILURES]
     flagged = []
     for e in failed:
         t = np.asarray(e["trace"]["time_s"], float)
-        s = sigma_trace(e)
+        s = sigma_trace(e, signal)
         end = float(e["time_s"])
         recent = t >= end - window_s
         flagged.append(bool(np.any(np.nan_to_num(s[recent]) > threshold)))
@@ -99,7 +105,7 @@ def capture(eps: dict[str, dict], threshold: float, window_s: float) -> dict:
     alarms, km = 0, 0.0
     for e in ok:
         t = np.asarray(e["trace"]["time_s"], float)
-        s = sigma_trace(e)
+        s = sigma_trace(e, signal)
         alarms += len(alarm_times(t, s, threshold))
         km += float(e["trace"]["route_progress_m"][-1]) / 1000.0
     by_kind: dict[str, list[int]] = {}
@@ -120,7 +126,8 @@ def capture(eps: dict[str, dict], threshold: float, window_s: float) -> dict:
 SWEEP_QUANTILES = (0.5, 0.75, 0.9, 0.95, 0.99)
 
 
-def normal_window_rate(eps: dict[str, dict], threshold: float, window_s: float, stride_s: float = 1.0) -> float:
+def normal_window_rate(eps: dict[str, dict], threshold: float, window_s: float, stride_s: float = 1.0,
+                       signal: str = "sigma_m") -> float:
     """Share of the ``window_s`` windows (one every ``stride_s``) of successful episodes in which sigma exceeds
     ``threshold``: the flag rate of a signal that knows nothing, to set the failure capture beside."""
     hits, n = 0, 0
@@ -128,7 +135,7 @@ def normal_window_rate(eps: dict[str, dict], threshold: float, window_s: float, 
         if e["outcome"] != Outcome.SUCCESS:
             continue
         t = np.asarray(e["trace"]["time_s"], float)
-        above = np.nan_to_num(sigma_trace(e)) > threshold
+        above = np.nan_to_num(sigma_trace(e, signal)) > threshold
         for start in np.arange(t[0], t[-1] - window_s, stride_s):
             hits += bool(np.any(above[(t >= start) & (t < start + window_s)]))
             n += 1
@@ -144,6 +151,29 @@ def sweep(eps: dict[str, dict], sigma: np.ndarray, window_s: float) -> list[dict
         rows.append({"quantile": q, "threshold_m": thr, "flagged_share": c["flagged_share"],
                      "false_alarms_per_km": c["false_alarms_per_km"],
                      "normal_window_rate": normal_window_rate(eps, thr, window_s)})
+    return rows
+
+
+#: The per-step signals of ``agents.closed_loop.TrajectoryAgent.signals`` that can warn of a failure.
+SIGNALS = {"sigma_m": "sigma, x and y, all 22 points (m)", "sigma_lat_m": "sigma, x, first 1.5 s (m)",
+           "plan_jump_m": "plan jump since the last step, first 1.5 s (m)"}
+
+
+def signal_sweep(eps: dict[str, dict], signal: str, window_s: float) -> list[dict]:
+    """``signal``'s trade-off on the run itself: thresholds at ``SWEEP_QUANTILES`` of its values over
+    every step of the successful episodes; at each, the failures flagged within ``window_s`` and the
+    share of ``window_s`` windows of successful driving flagged. No threshold is chosen here: a signal
+    that warns flags failures far more often than normal windows at some quantile."""
+    values = np.concatenate([sigma_trace(e, signal) for e in eps.values() if e["outcome"] == Outcome.SUCCESS])
+    values = values[~np.isnan(values)]
+    if values.size == 0:
+        raise ValueError(f"no successful episode of the run traces {signal!r}")
+    rows = []
+    for q in SWEEP_QUANTILES:
+        thr = float(np.quantile(values, q))
+        c = capture(eps, thr, window_s, signal)
+        rows.append({"signal": signal, "quantile": q, "threshold": thr, "flagged_share": c["flagged_share"],
+                     "normal_window_rate": normal_window_rate(eps, thr, window_s, signal=signal)})
     return rows
 
 
@@ -219,6 +249,17 @@ def render(doc: dict) -> str:
         lines += [f"| {r['quantile']:.2f} | {r['threshold_m']:.3f} | {100 * r['flagged_share']:.1f}% | "
                   f"{100 * r['normal_window_rate']:.1f}% | {r['false_alarms_per_km']:.2f} |" for r in doc["sweep"]]
         lines.append("")
+    if doc.get("signals"):
+        lines += ["## Other signals, on the run itself", "",
+                  "Thresholds at quantiles of each signal over every step of the run's successful episodes "
+                  "(no held-out choice: the trade-off only). A signal that warns flags failures (within "
+                  f"{doc['window_s']:.0f} s before) far more often than {doc['window_s']:.0f} s windows of successful driving.", "",
+                  "| signal | quantile | threshold | failures flagged | windows of normal driving flagged |",
+                  "|---|---|---|---|---|"]
+        lines += [f"| {SIGNALS.get(r['signal'], r['signal'])} | {r['quantile']:.2f} | {r['threshold']:.3f} | "
+                  f"{100 * r['flagged_share']:.1f}% | {100 * r['normal_window_rate']:.1f}% |"
+                  for rows in doc["signals"].values() for r in rows]
+        lines.append("")
     if doc.get("by_speed"):
         lines += ["## Sigma by speed (every step of the run)", "",
                   "| speed (m/s) | steps | median sigma (m) | steps above the threshold | "
@@ -251,6 +292,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--run", required=True, help="benchmark run directory of VTGNet")
     p.add_argument("--safe-stop-run", default="", help="benchmark run of the same episodes with the safe-stop")
     p.add_argument("--window-s", type=float, default=2.0, help="how long before a failure a flag counts [s]")
+    p.add_argument("--signals", nargs="*", default=[], choices=sorted(SIGNALS),
+                   help="traced signals whose trade-off on the run to add (e.g. sigma_lat_m plan_jump_m)")
     p.add_argument("--out", default="experiments/results/uncertainty", help="output directory")
     args = p.parse_args(argv)
     try:
@@ -273,6 +316,8 @@ def main(argv: list[str] | None = None) -> int:
         doc["capture"]["normal_window_rate"] = normal_window_rate(base, doc["threshold_m"], args.window_s)
         if sigma is not None:
             doc["sweep"] = sweep(base, sigma, args.window_s)
+        if args.signals:
+            doc["signals"] = {name: signal_sweep(base, name, args.window_s) for name in args.signals}
         doc["by_speed"] = sigma_by_speed(base, doc["threshold_m"], args.window_s)
         if args.safe_stop_run:
             doc["safe_stop_run"] = portable(args.safe_stop_run)

@@ -164,6 +164,9 @@ def test_benchmark_runs_a_learned_agent(checkpoints, tmp_path):
     trace = ep["trace"]
     assert len(trace["sigma_m"]) == len(trace["time_s"]) == ep["steps"] and all(s > 0 for s in trace["sigma_m"])
     assert trace["safe_stop"] == [0.0] * ep["steps"]
+    assert len(trace["sigma_lat_m"]) == ep["steps"] and all(s > 0 for s in trace["sigma_lat_m"])
+    jumps = trace["plan_jump_m"]
+    assert jumps[0] is None and len(jumps) == ep["steps"] and all(j >= 0 for j in jumps[1:])
 
 
 @pytest.mark.parametrize("raw, applied", [((0.1, 0.9, 0.0003), (0.1, 0.9, 0.0)),   # regression's tiny brake: none

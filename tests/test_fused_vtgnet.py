@@ -122,3 +122,21 @@ def test_bench_driving_times_the_fused_planner_on_the_released_model(capsys):
     diffs = [float(line.rsplit(" ", 2)[-2]) for line in out.splitlines() if "largest plan difference" in line]
     assert len(diffs) == 2 and max(diffs) < 1e-3, out      # rolling buffer and fused agree with the naive pass
     assert "rolling buffer speedup:" in out and "fused speedup:" in out
+
+
+def test_plan_jump_is_zero_for_a_consistent_plan_and_measures_a_shift():
+    from agents.closed_loop.plan_signals import PlanJump
+
+    v, dt = 8.0, 1 / 15
+    times = dt * np.arange(2, 45, 2)
+    straight = np.stack([np.zeros(22), v * times], axis=1)      # x right, y forward: straight on at v
+    jump = PlanJump()
+    assert jump.update(straight, 0.0, 0.0, 0.3) is None          # the first step has nothing to compare
+    for k in range(1, 5):                                       # driving on along yaw 0.3 at v
+        x, y = v * dt * k * np.cos(0.3), v * dt * k * np.sin(0.3)
+        assert jump.update(straight, x, y, 0.3) < 1e-9
+    shifted = straight + np.array([1.0, 0.0])                   # the next plan 1 m to the right
+    x, y = v * dt * 5 * np.cos(0.3), v * dt * 5 * np.sin(0.3)
+    assert abs(jump.update(shifted, x, y, 0.3) - 1.0) < 1e-9
+    jump.reset()
+    assert jump.update(straight, 0.0, 0.0, 0.0) is None

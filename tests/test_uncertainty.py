@@ -132,3 +132,27 @@ def test_threshold_from_validation_or_from_a_held_out_dataset(tmp_path):
     assert doc["threshold_m"] == pytest.approx(float(np.quantile(every, 0.99)), rel=1e-5)
     assert f"quantile of {len(every)} held-out samples" in (tmp_path / "out" / "uncertainty.md").read_text()
     assert [r["quantile"] for r in doc["sweep"]] == list(SWEEP_QUANTILES)
+
+
+def test_other_signals_trade_off_on_the_run_and_a_missing_trace_is_named(tmp_path):
+    from experiments.uncertainty import signal_sweep
+
+    ok = _episode("A", 0, "success", [0.1] * 20)
+    ok["trace"]["plan_jump_m"] = [None] + list(np.linspace(0.0, 0.5, 19))       # normal driving: up to 0.5 m
+    crash = _episode("A", 1, "collision", [0.1] * 10, collision="static")
+    crash["trace"]["plan_jump_m"] = [None] + [0.1] * 7 + [2.0, 0.1]             # a jump 1 s before the end
+    rows = signal_sweep({"a": ok, "b": crash}, "plan_jump_m", 2.0)
+    assert [r["quantile"] for r in rows] == list(SWEEP_QUANTILES)
+    assert rows[-1]["threshold"] == pytest.approx(np.quantile(np.linspace(0.0, 0.5, 19), 0.99))
+    assert all(r["flagged_share"] == 1.0 for r in rows)                         # the jump is above every quantile
+    rates = [r["normal_window_rate"] for r in rows]
+    assert rates[0] > 0.3 and rates == sorted(rates, reverse=True) and rates[-1] < rates[0]
+    with pytest.raises(ValueError, match="no 'sigma_lat_m' trace"):
+        signal_sweep({"a": ok, "b": crash}, "sigma_lat_m", 2.0)
+    for key, doc in {"A/0000": ok, "A/0001": crash}.items():
+        path = tmp_path / "run" / "episodes" / "A" / f"ep_{int(key[-4:]):04d}.json"
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(json.dumps(doc))
+    assert main(["--run", str(tmp_path / "run"), "--threshold", "0.5", "--signals", "plan_jump_m",
+                 "--out", str(tmp_path / "out")]) == 0
+    assert "plan jump since the last step" in (tmp_path / "out" / "uncertainty.md").read_text()

@@ -21,6 +21,7 @@ from typing import Any
 import numpy as np
 import torch
 
+from agents.closed_loop.plan_signals import NEAR_POINTS, PlanJump
 from agents.closed_loop.tracker import TRAJECTORY_DT_S, TrajectoryTracker, YawRate, gains_for
 from agents.data.frames import to_model_frames
 from agents.driving.fused_vtgnet import can_fuse
@@ -80,6 +81,9 @@ class TrajectoryAgent:
         self.last_plan_sigma_m: np.ndarray | None = None
         self.last_attention: np.ndarray | None = None
         self.last_uncertainty: float | None = None
+        self.last_lateral_sigma_m: float | None = None
+        self.plan_jump = PlanJump()
+        self.last_plan_jump_m: float | None = None
 
     def reset(self, episode: EpisodeDescription | Any) -> None:
         """Start an episode: the tracker for ``episode``'s vehicle and control period (the older call,
@@ -88,6 +92,7 @@ class TrajectoryAgent:
         self.tracker = TrajectoryTracker(desc.vehicle, gains_for(desc.vehicle), dt_s=desc.dt_s)
         self.yaw_rate = YawRate(desc.dt_s)
         self.planner.reset()
+        self.plan_jump.reset()
 
     def act(self, obs: dict[str, Any], info: dict[str, Any]) -> np.ndarray:
         if self.tracker is None:
@@ -103,6 +108,8 @@ class TrajectoryAgent:
             sigma = torch.exp(0.5 * out.log_var[0, :, :2]).double()
             self.last_plan_sigma_m = sigma.mean(dim=1).numpy()  # per point, for the video overlay
             self.last_uncertainty = float(sigma.mean())
+            self.last_lateral_sigma_m = float(sigma[:NEAR_POINTS, 0].mean())
+        self.last_plan_jump_m = self.plan_jump.update(plan[:, :2], x, y, yaw)
         self.safe_stopping = bool(self.safe_stop_sigma_m and self.last_uncertainty is not None
                                   and self.last_uncertainty > self.safe_stop_sigma_m)
         if self.safe_stopping:  # the plan's path, at speeds that brake to a stop along it
@@ -112,8 +119,12 @@ class TrajectoryAgent:
         return self.tracker.act(plan, speed, self.yaw_rate.update(yaw))
 
     def signals(self) -> dict[str, float | None]:
-        """What the benchmark traces per step: the plan's uncertainty [m] and whether it safe-stops."""
-        return {"sigma_m": self.last_uncertainty, "safe_stop": float(self.safe_stopping)}
+        """What the benchmark traces per step: the plan's uncertainty [m] (``sigma_m``: mean sigma of
+        x and y over all 22 points; ``sigma_lat_m``: of x over the first 1.5 s), how far the plan moved
+        since the last step (``plan_jump_m``, ``agents.closed_loop.plan_signals``) and whether it
+        safe-stops."""
+        return {"sigma_m": self.last_uncertainty, "sigma_lat_m": self.last_lateral_sigma_m,
+                "plan_jump_m": self.last_plan_jump_m, "safe_stop": float(self.safe_stopping)}
 
 
 class ControlAgent:
