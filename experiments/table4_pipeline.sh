@@ -112,7 +112,8 @@ stage_open_loop() {  # Table II on the held-out data: the released VTGNet agains
 }
 stage_uncertainty() {  # sigma's threshold on the held-out data, failure capture on the grid's VTGNet run, and
     # the safe-stop on the first SAFE_EPISODES (default 20) episodes per task of the same grid
-    local unc=(--data "$D/heldout" --split all --run "$RUNS/table4/vtgnet" --out experiments/results/uncertainty)
+    local unc=(--data "$D/heldout" --split all --run "$RUNS/table4/vtgnet" --out experiments/results/uncertainty
+               --signals sigma_lat_m plan_jump_m)
     $PY -m experiments.uncertainty "${unc[@]}"
     local t
     t=$($PY -c "import json; print(json.load(open('experiments/results/uncertainty/uncertainty.json'))['threshold_m'])")
@@ -121,8 +122,12 @@ stage_uncertainty() {  # sigma's threshold on the held-out data, failure capture
     $PY -m experiments.uncertainty "${unc[@]}" --safe-stop-run "$RUNS/safe_stop"
 }
 
+stage_stop_response() {  # open loop on the held-out data: does the released VTGNet plan the expert's stops, how late
+    $PY -m experiments.stop_response --data "$D/heldout" --split all --out experiments/results/stop_response
+}
+
 ALL=(expert_a expert_noisy fp_a dagger_1 fp_b vtgnet dagger_vtg vtgnet_v select_vtgnet cilrs cilrs_pp release table4
-     heldout open_loop uncertainty)
+     heldout open_loop uncertainty stop_response)
 STAGES=("${ALL[@]}")
 [ $# -gt 0 ] && STAGES=("$@")
 for s in "${STAGES[@]}"; do
