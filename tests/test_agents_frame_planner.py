@@ -103,3 +103,34 @@ def test_several_datasets_train_as_one_and_keep_their_splits():
     for split in ("train", "val", "test"):  # the first dataset's episodes keep their split
         assert [i for i in both.splits[split] if i < 5] == one.splits[split]
     assert both.episodes[7].attrs == OfflineData(b, None, seed=1).episodes[2].attrs
+
+
+def test_init_weights_fine_tunes_a_released_checkpoint_and_keeps_its_normalisations():
+    from agents.release import export_release
+
+    data = fixture_dataset()
+    src_dir = scratch_dir("ft_src")
+    _train("vtgnet", src_dir, data, epochs=1, batch_size=12, clip_len=6)
+    released = export_release(src_dir / "best.pt", scratch_dir("ft_rel") / "vtgnet.pt")  # half precision
+    source, _ = load_model(released)
+    other = fixture_dataset(episodes=5, seed=3)  # other data: other statistics, which must not be refitted
+    logs = []
+    cfg = TrainConfig(model="vtgnet", data=other, out=str(scratch_dir("ft")), epochs=1, batch_size=12, clip_len=6,
+                      lr=1e-6, seed=0, progress=False, fast_cpu="off", init_weights=str(released))
+    res = run_training(cfg, tiny_config("vtgnet", lstm_hidden=5), log=logs.append)
+    assert any("keeps the checkpoint's model options" in m and "lstm_hidden" in m for m in logs), logs
+    tuned, _ = load_model(res.out / "last.pt")
+    assert tuned.motion_norm.mean.dtype == torch.float32
+    for name in ("image_norm", "motion_norm", "output_scale"):
+        for a, b in zip(getattr(tuned, name).buffers(), getattr(source, name).buffers()):
+            assert torch.equal(a, b.float()), name
+    start = dict(source.named_parameters())
+    drift = {k: float((v.detach() - start[k].detach()).abs().max()) for k, v in tuned.named_parameters()}
+    assert max(drift.values()) > 0  # it trained
+    assert max(drift.values()) < 1e-4  # and a tiny lr moved it little: it started from the checkpoint's weights
+
+    with pytest.raises(ValueError, match="not --model 'cilrs'"):
+        run_training(TrainConfig(model="cilrs", data=data, out=str(scratch_dir("ft_bad")), epochs=1, progress=False,
+                                 init_weights=str(released)), tiny_config("cilrs"), log=lambda *_: None)
+    with pytest.raises(ValueError, match="drop --zero-init-heads"):
+        TrainConfig(model="vtgnet", data=data, out="x", init_weights=str(released), zero_init_heads=True)

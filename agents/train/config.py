@@ -89,8 +89,13 @@ class TrainConfig:
     init_encoder: str = ""
     """Checkpoint of a model with a frame encoder (a `frame_planner`) to start every frame encoder
     from, with its image normalisation ('' = from scratch or --pretrained-backbone)."""
+    init_weights: str = ""
+    """Checkpoint of this same model (a run's best.pt, or a released one such as
+    agents/checkpoints/vtgnet.pt) to start every weight from, its image, motion and output
+    normalisations included: fine-tuning, e.g. on a new DAgger round. The model's options come from
+    the checkpoint ('' = a new model)."""
     freeze_trunk: bool = False
-    """Trajectory models: keep the MobileNet-V2 trunks fixed (with --init-encoder): each frame's pooled
+    """Trajectory models: keep the MobileNet-V2 trunks fixed (with --init-encoder or --init-weights): each frame's pooled
     features are computed once and cached, and only the projections and generators train."""
     fast_cpu: Literal["auto", "on", "off"] = "auto"
     """Run the CNN trunk under bfloat16 autocast in channels-last layout: faster on CPUs with native
@@ -151,8 +156,14 @@ class TrainConfig:
             raise ValueError(f"--beta-nll must be in [0, 1], got {self.beta_nll}")
         if not 0.0 <= self.history_dropout <= 1.0:
             raise ValueError(f"--history-dropout must be in [0, 1], got {self.history_dropout}")
-        if self.freeze_trunk and not self.init_encoder:
-            raise ValueError("--freeze-trunk needs --init-encoder (a frozen random trunk learns nothing)")
+        if self.freeze_trunk and not (self.init_encoder or self.init_weights):
+            raise ValueError("--freeze-trunk needs --init-encoder or --init-weights (a frozen random trunk "
+                             "learns nothing)")
+        if self.init_weights:
+            clash = [flag for flag, on in (("--init-encoder", self.init_encoder), ("--zero-init-heads", self.zero_init_heads),
+                                           ("--pretrained-backbone", self.pretrained_backbone)) if on]
+            if clash:
+                raise ValueError(f"--init-weights starts every weight from its checkpoint; drop {', '.join(clash)}")
         valid = registry.names()
         if self.model not in valid:
             raise ValueError(f"unknown model {self.model!r}; valid models: {', '.join(valid)}")

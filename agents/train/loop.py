@@ -129,6 +129,9 @@ def run_training(cfg: TrainConfig, model_cfg: Any | None = None, log: Callable[[
     if doc is not None:
         model, model_cfg = model_from_checkpoint(doc, last_path)
         state = {**_fresh_state(cfg), **doc["train"], "config": as_dict(cfg)}
+    elif cfg.init_weights:
+        model, model_cfg = init_weights(cfg.model, cfg.init_weights, model_cfg, log)
+        state = _fresh_state(cfg)
     else:
         model_cfg = spec.config_cls() if model_cfg is None else model_cfg
         model = spec.make(model_cfg)
@@ -149,8 +152,8 @@ def run_training(cfg: TrainConfig, model_cfg: Any | None = None, log: Callable[[
     out.mkdir(parents=True, exist_ok=True)
     log(f"{spec.name}: {spec.summary}")
     log(task.describe(data))
-    if doc is None:
-        task.fit_normalizers(model, data)
+    if doc is None and not cfg.init_weights:
+        task.fit_normalizers(model, data)  # a fine-tuned model keeps its checkpoint's: its heads were trained on them
     device = resolve_device(cfg.device)
     if cfg.amp and device.type != "cuda":
         raise ValueError(f"--amp is mixed precision on CUDA; this run is on {device} (see --fast-cpu for the CPU)")
@@ -291,6 +294,26 @@ def run_training(cfg: TrainConfig, model_cfg: Any | None = None, log: Callable[[
     log(f"done ({result.stop_reason}): best val loss {result.best_val:.4f} at epoch {result.best_epoch + 1}; "
         f"checkpoints in {out}")
     return result
+
+
+def init_weights(name: str, path: str, model_cfg: Any | None, log: Callable[[str], None] = print
+                 ) -> tuple[torch.nn.Module, Any]:
+    """The model (and its config) of checkpoint ``path``, to fine-tune as a new run of model ``name``;
+    model options of the command line (given or default) that differ from the checkpoint's are named in
+    the log: the checkpoint's hold."""
+    doc = read_checkpoint(path)
+    if doc["model"]["name"] != name:
+        raise ValueError(f"--init-weights {path} is a {doc['model']['name']!r} model, not --model {name!r}")
+    model, saved_cfg = model_from_checkpoint(doc, Path(path))
+    model.float()  # a released checkpoint holds half-precision weights; training is in fp32
+    if model_cfg is not None:
+        differ = {f.name: (getattr(saved_cfg, f.name), getattr(model_cfg, f.name)) for f in fields(saved_cfg)
+                  if getattr(saved_cfg, f.name) != getattr(model_cfg, f.name)}
+        if differ:
+            log("--init-weights keeps the checkpoint's model options: "
+                + ", ".join(f"{k}={a!r} (command line: {b!r})" for k, (a, b) in differ.items()))
+    log(f"every weight started from {path} ({name}, its normalisations kept)")
+    return model, saved_cfg
 
 
 def init_encoders(model: torch.nn.Module, path: str, log: Callable[[str], None] = print) -> None:
