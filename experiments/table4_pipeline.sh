@@ -83,6 +83,24 @@ stage_select_vtgnet() {  # choose VTGNet by driving (validation seed 100, not Ta
         v_e3="$M/vtgnet_v/epoch_3.pt" soup23="$M/vtgnet/soup23.pt" --episodes-per-task 5 \
         --runs "$RUNS/select_vtgnet" --workers "$WORKERS" --copy-best "$M/vtgnet/selected.pt" --quiet
 }
+stage_expert_b() {  # 50 more expert episodes (expert_a's settings, another seed): the fine-tune's expert share
+    collect "$D/expert_b" --episodes-per-weather 10 --seed 3
+}
+stage_dagger_vtg2() {  # a second DAgger round, driven by the selected VTGNet (fused), expert-labelled
+    collect "$D/dagger_vtg2" --episodes-per-weather 8 --seed 13 --agent vtgnet \
+        --agent-kwargs "{\"checkpoint\": \"$M/vtgnet/selected.pt\"}" --takeover-offset 1.0
+}
+stage_vtgnet_ft() {  # the selected VTGNet fine-tuned on the new round and the new expert episodes: every weight
+    # from selected.pt (--init-weights, its normalisations kept), trunk frozen, 2 epochs at 1e-4
+    train "$M/vtgnet_ft" --model vtgnet --init-weights "$M/vtgnet/selected.pt" --freeze-trunk --data "$D/expert_b" \
+        "$D/dagger_vtg2" --batch-size 64 --lr 1e-4 --epochs 2 --patience 3 --seed 0 --history-dropout 0.5 \
+        --beta-nll 1 --clip-len 1 --keep-epochs --threads "$THREADS"
+}
+stage_select_ft() {  # keep the fine-tune only if it drives better on the validation seed
+    $PY -m experiments.select_checkpoint --candidate selected="$M/vtgnet/selected.pt" \
+        ft_e1="$M/vtgnet_ft/epoch_1.pt" ft_e2="$M/vtgnet_ft/epoch_2.pt" --episodes-per-task 10 \
+        --runs "$RUNS/select_ft" --workers "$WORKERS" --copy-best "$M/vtgnet/final.pt" --quiet
+}
 stage_cilrs() {  # CILRS: the noise-free steps of the expert's data only (the paper's CILRS), from fp_a's encoder
     train "$M/cilrs" --model cilrs --data "$D/expert_a" "$D/expert_noisy" --init-encoder "$M/fp_a/best.pt" \
         "${SIZE[@]}" "${FRAME[@]}" --max-steps 1000
@@ -92,7 +110,7 @@ stage_cilrs_pp() {  # CILRS++: every step, perturbed and recovering ones too, wi
         "${SIZE[@]}" "${FRAME[@]}" --max-steps 1000
 }
 stage_release() {  # half-precision, weights-only copies into agents/checkpoints/
-    $PY -m agents.release "$M/vtgnet/selected.pt" agents/checkpoints/vtgnet.pt
+    $PY -m agents.release "$M/vtgnet/final.pt" agents/checkpoints/vtgnet.pt
     for name in cilrs cilrs_pp; do
         $PY -m agents.release "$M/$name/best.pt" "agents/checkpoints/$name.pt"
     done
@@ -126,7 +144,8 @@ stage_stop_response() {  # open loop on the held-out data: does the released VTG
     $PY -m experiments.stop_response --data "$D/heldout" --split all --out experiments/results/stop_response
 }
 
-ALL=(expert_a expert_noisy fp_a dagger_1 fp_b vtgnet dagger_vtg vtgnet_v select_vtgnet cilrs cilrs_pp release table4
+ALL=(expert_a expert_noisy fp_a dagger_1 fp_b vtgnet dagger_vtg vtgnet_v select_vtgnet expert_b dagger_vtg2 vtgnet_ft
+     select_ft cilrs cilrs_pp release table4
      heldout open_loop uncertainty stop_response)
 STAGES=("${ALL[@]}")
 [ $# -gt 0 ] && STAGES=("$@")
