@@ -31,6 +31,12 @@ collect() {  # collect OUT ARGS...: a collection, resumed if OUT exists
     $PY -m vtg_gym.collect --out "$out" --workers "$WORKERS" --quiet "${resume[@]}" "$@"
 }
 
+dagger() {  # dagger OUT SEED CHECKPOINT: 40 episodes driven by CHECKPOINT's model, expert-labelled, the expert
+    # taking over beyond 1 m off the lane centre (or where it brakes hard and the learner does not)
+    collect "$1" --episodes-per-weather 8 --seed "$2" --agent vtgnet --agent-kwargs "{\"checkpoint\": \"$3\"}" \
+        --takeover-offset 1.0
+}
+
 train() {  # train OUT ARGS...: a training run, resumed from OUT/last.pt if there is one
     local out=$1; shift
     local resume=(); [ -f "$out/last.pt" ] && resume=(--resume)
@@ -47,8 +53,7 @@ stage_fp_a() {  # the frame planner on the expert's data: it trains the frame en
     train "$M/fp_a" --model frame_planner --data "$D/expert_a" "${SIZE[@]}" "${FRAME[@]}" --max-steps 1400
 }
 stage_dagger_1() {  # DAgger: fp_a drives, the expert labels (and takes over beyond 1 m off the lane centre)
-    collect "$D/dagger_1" --episodes-per-weather 8 --seed 11 --agent vtgnet \
-        --agent-kwargs "{\"checkpoint\": \"$M/fp_a/best.pt\"}" --takeover-offset 1.0
+    dagger "$D/dagger_1" 11 "$M/fp_a/best.pt"
 }
 stage_fp_b() {  # the frame planner again, from fp_a's encoder, on everything
     train "$M/fp_b" --model frame_planner --data "$D/expert_a" "$D/expert_noisy" "$D/dagger_1" \
@@ -70,8 +75,7 @@ stage_vtgnet() {  # VTGNet: fp_b's frame encoder (it has seen the DAgger states)
     soup "$M/vtgnet"
 }
 stage_dagger_vtg() {  # DAgger driven by VTGNet itself (the soup of its epochs 2 and 3), expert-labelled
-    collect "$D/dagger_vtg" --episodes-per-weather 8 --seed 12 --agent vtgnet \
-        --agent-kwargs "{\"checkpoint\": \"$M/vtgnet/soup23.pt\"}" --takeover-offset 1.0
+    dagger "$D/dagger_vtg" 12 "$M/vtgnet/soup23.pt"
 }
 stage_vtgnet_v() {  # VTGNet again, the same recipe, on everything (its own DAgger round included)
     train "$M/vtgnet_v" "${VTG[@]}" --data "$D/expert_a" "$D/expert_noisy" "$D/dagger_1" "$D/dagger_vtg"
@@ -87,8 +91,7 @@ stage_expert_b() {  # 50 more expert episodes (expert_a's settings, another seed
     collect "$D/expert_b" --episodes-per-weather 10 --seed 3
 }
 stage_dagger_vtg2() {  # a second DAgger round, driven by the selected VTGNet (fused), expert-labelled
-    collect "$D/dagger_vtg2" --episodes-per-weather 8 --seed 13 --agent vtgnet \
-        --agent-kwargs "{\"checkpoint\": \"$M/vtgnet/selected.pt\"}" --takeover-offset 1.0
+    dagger "$D/dagger_vtg2" 13 "$M/vtgnet/selected.pt"
 }
 stage_vtgnet_ft() {  # the selected VTGNet fine-tuned on the new round and the new expert episodes: every weight
     # from selected.pt (--init-weights, its normalisations kept), trunk frozen, 2 epochs at 1e-4

@@ -304,8 +304,7 @@ def init_weights(name: str, path: str, model_cfg: Any | None, log: Callable[[str
     doc = read_checkpoint(path)
     if doc["model"]["name"] != name:
         raise ValueError(f"--init-weights {path} is a {doc['model']['name']!r} model, not --model {name!r}")
-    model, saved_cfg = model_from_checkpoint(doc, Path(path))
-    model.float()  # a released checkpoint holds half-precision weights; training is in fp32
+    model, saved_cfg = model_from_checkpoint(doc, Path(path))  # fp32, a released fp16 file's weights cast up
     if model_cfg is not None:
         differ = {f.name: (getattr(saved_cfg, f.name), getattr(model_cfg, f.name)) for f in fields(saved_cfg)
                   if getattr(saved_cfg, f.name) != getattr(model_cfg, f.name)}
