@@ -24,6 +24,7 @@ from pathlib import Path
 
 from vtg_gym.benchmark.tasks import TASKS
 from vtg_gym.strict import json_object
+from experiments.paths import portable
 
 #: Every task of the grid: choosing on two (Train Empty, NewVeh&Town Empty) picked VTGNet's epoch 4 at
 #: 65 / 40 against the epoch soup's 55 / 40, and on the other four the soup won 35% to 12.5% (10 each).
@@ -94,7 +95,7 @@ def render(scores: dict[str, tuple[float, float]], results: dict[str, dict], cfg
         cells = " | ".join(f"{100 * results[name][t]['success_rate']:.1f}" for t in cfg.tasks)
         mark = " (chosen)" if name == best else ""
         lines.append(f"| {name}{mark} | {cells} | {100 * s:.1f} | {100 * r:.1f} |")
-    lines += ["", "Checkpoints: " + ", ".join(f"{n} = {p}" for n, p in cfg.candidates.items()), ""]
+    lines += ["", "Checkpoints: " + ", ".join(f"{n} = {portable(p)}" for n, p in cfg.candidates.items()), ""]
     return "\n".join(lines)
 
 
@@ -115,7 +116,7 @@ def select(cfg: SelectConfig) -> str:
     text = render(scores, results, cfg, best)
     print(text)
     (runs / "selection.md").write_text(text)
-    doc = {"chosen": best, "checkpoint": cfg.candidates[best], "seed": cfg.seed, "tasks": list(cfg.tasks),
+    doc = {"chosen": best, "checkpoint": portable(cfg.candidates[best]), "seed": cfg.seed, "tasks": list(cfg.tasks),
            "episodes_per_task": cfg.episodes_per_task,
            "scores": {n: {"success": s, "route_completion": r} for n, (s, r) in scores.items()}}
     (runs / "selection.json").write_text(json.dumps(doc, indent=1) + "\n")

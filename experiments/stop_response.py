@@ -33,6 +33,7 @@ import torch
 
 from agents.data.splits import EVAL_SPLITS
 from agents.trajectory.spec import STRIDE
+from agents.trajectory.stops import MOVING_SPEED_M_S, STOP_SPEED_M_S, stop_samples
 
 
 @dataclass
@@ -45,9 +46,9 @@ class StopResponseConfig:
     """A windowed trajectory model ('' = the released VTGNet)."""
     split: str = field(default="all", metadata={"choices": list(EVAL_SPLITS)})
     """Which episodes ('all': every episode, for a dataset the model never trained on)."""
-    moving_speed: float = 3.0
+    moving_speed: float = MOVING_SPEED_M_S
     """A sample counts when the vehicle moves faster than this [m/s]."""
-    stop_speed: float = 1.5
+    stop_speed: float = STOP_SPEED_M_S
     """A plan stops when its speed 3 s ahead is below this [m/s]."""
     go_speed: float = 5.0
     """The expert drives on when its plan's speed 3 s ahead is above this [m/s] (for false stops)."""
@@ -101,7 +102,7 @@ def response(pred_v: np.ndarray, true_v: np.ndarray, speed: np.ndarray, episode:
     """Recall, false stops and the lag of the model's stops (``pred_v``, ``true_v``: each sample's plan
     speed 3 s ahead [m/s]; ``speed``: its current speed; ``dt_s``: seconds per step)."""
     moving = speed > cfg.moving_speed
-    expert_stop = moving & (true_v < cfg.stop_speed)
+    expert_stop = stop_samples(speed, true_v, cfg.moving_speed, cfg.stop_speed)
     model_stop = pred_v < cfg.stop_speed
     drives_on = moving & (true_v > cfg.go_speed)
     lags, missed = [], 0

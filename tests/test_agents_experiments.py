@@ -126,10 +126,13 @@ def test_replay_episode_puts_the_experts_plan_beside_the_agents(capsys):
         assert message in capsys.readouterr().err
 
 
-def test_select_checkpoint_chooses_the_candidate_that_drives(tmp_path, capsys):
+def test_select_checkpoint_chooses_the_candidate_that_drives(tmp_path, capsys, monkeypatch):
     """Ranked by driving on the validation seed: the candidate that reaches the goal wins whatever its
-    name or order, its file is copied, and the benchmark runs are kept (a rerun runs nothing)."""
+    name or order, its file is copied, and the benchmark runs are kept (a rerun runs nothing). The
+    selection names checkpoints under the home directory as ~/... (no machine paths in results)."""
     import json
+
+    monkeypatch.setenv("HOME", str(tmp_path))
 
     from experiments.select_checkpoint import main
 
@@ -144,7 +147,8 @@ def test_select_checkpoint_chooses_the_candidate_that_drives(tmp_path, capsys):
     text = capsys.readouterr().out
     assert "| b_good (chosen) | 100.0 | 100.0 |" in text and "| a_bad | 0.0 | 0.0 |" in text
     doc = json.loads((runs / "selection.json").read_text())
-    assert doc["chosen"] == "b_good" and doc["seed"] == 100
+    assert doc["chosen"] == "b_good" and doc["seed"] == 100 and doc["checkpoint"] == "~/good.txt"
+    assert "b_good = ~/good.txt" in text and str(tmp_path) not in (runs / "selection.md").read_text()
     assert (tmp_path / "chosen.txt").read_text() == "expert"
     assert main(argv) == 0 and "this run: 0 episodes" in capsys.readouterr().out
     with pytest.raises(SystemExit):

@@ -351,3 +351,31 @@ def test_the_loss_on_cuda_matches_the_cpu(model):
         on_cpu = float(task.loss(net, batch))
         on_gpu = float(task.loss(net.to("cuda"), to_device(batch, torch.device("cuda"))))
     assert on_gpu == pytest.approx(on_cpu, rel=1e-3, abs=1e-4)
+
+
+def test_stop_oversample_draws_each_stop_sample_that_many_times_an_epoch():
+    from collections import Counter
+
+    cfg = TrainConfig(model="vtgnet", data=fixture_dataset(), out="o", batch_size=8, clip_len=4, progress=False,
+                      stop_oversample=3)
+    data = OfflineData(cfg.data, (H, W), cfg.split, cfg.seed, frame_splits=())
+    task = TrajectoryTask(cfg, "trajectory")
+    ep = data.split("train")[0]
+    ep.plan = np.array(ep.plan)
+    ep.plan[40:70, -1, 2] = 0.5  # the expert's plan comes to rest 3 s ahead at these steps
+    stops = {(ep.index, int(t)) for t in np.flatnonzero(task.stops(ep))}
+    assert 0 < len(stops) <= 30 and all(ep.windows.motions[t, -1, 2] > 3.0 for _, t in stops)
+    assert "stops (drawn 3x)" in task.describe(data)
+
+    def drawn(plan):
+        return Counter((c.episode, int(s)) for batch in plan for c in batch for s in c.steps)
+
+    counts = drawn(task.plan(data, "train", 0))
+    others = [n for k, n in counts.items() if k not in stops]
+    assert max(others) == 1 and max(counts[k] for k in stops) == 3
+    assert sum(counts[k] for k in stops) >= 3 * len(stops) - 4  # a command's last batch under 2 samples is dropped
+    assert max(drawn(task.plan(data, "val", None)).values()) == 1  # evaluation: each sample once
+    plain = TrajectoryTask(TrainConfig(model="vtgnet", data=cfg.data, out="o", batch_size=8, clip_len=4), "trajectory")
+    assert max(drawn(plain.plan(data, "train", 0)).values()) == 1
+    with pytest.raises(ValueError, match="--stop-oversample must be >= 1"):
+        TrainConfig(model="vtgnet", data="d", out="o", stop_oversample=0)

@@ -86,6 +86,11 @@ class TrainConfig:
     """Trajectory models: the share of training samples whose past motion is replaced by straight
     driving at the current speed (the copycat problem, Wen et al. 2020: a model fed its own past
     motion learns to repeat it, and never learns from the image to correct a drift)."""
+    stop_oversample: int = 1
+    """Trajectory models: each training sample where the vehicle moves and its label stops (the
+    expert brakes to rest within 3 s: for traffic, a red light; agents/trajectory/stops.py) is drawn
+    this many times an epoch (1: as often as any other). Stops are under a tenth of the moving
+    samples, and a model that misses them drives into the car ahead."""
     init_encoder: str = ""
     """Checkpoint of a model with a frame encoder (a `frame_planner`) to start every frame encoder
     from, with its image normalisation ('' = from scratch or --pretrained-backbone)."""
@@ -167,7 +172,7 @@ class TrainConfig:
         valid = registry.names()
         if self.model not in valid:
             raise ValueError(f"unknown model {self.model!r}; valid models: {', '.join(valid)}")
-        for name in ("epochs", "batch_size", "clip_len", "sample_stride"):
+        for name in ("epochs", "batch_size", "clip_len", "sample_stride", "stop_oversample"):
             if getattr(self, name) < 1:
                 raise ValueError(f"--{name.replace('_', '-')} must be >= 1, got {getattr(self, name)}")
         if self.batch_size < 2:

@@ -36,6 +36,7 @@ from agents.train.checkpoint import state_digest
 from agents.train.config import TrainConfig
 from agents.trajectory.losses import trajectory_loss
 from agents.trajectory.spec import CONTROL_HZ, PAST_OFFSETS
+from agents.trajectory.stops import stop_samples
 
 Mask = Callable[[EpisodeData], np.ndarray]
 
@@ -113,6 +114,10 @@ class TrajectoryTask:
         self.cfg = cfg
         self.mask = SAMPLE_SELECTIONS[samples](cfg)
 
+    def stops(self, ep: EpisodeData) -> np.ndarray:
+        """[T] bool: samples of ``ep`` where the vehicle moves and the label stops."""
+        return self.mask(ep) & stop_samples(ep.windows.motions[:, -1, 2], trajectory_targets(self.cfg, ep)[:, -1, 2])
+
     def describe(self, data: OfflineData) -> str:
         counts = sample_counts(data, self.mask)
         future_eps = [ep for ep in data.episodes if not uses_plan(self.cfg, ep)]
@@ -122,7 +127,11 @@ class TrajectoryTask:
                  "trajectory samples (labels: the future driven, window clean of noise):"
                  if len(future_eps) == len(data.episodes) else
                  f"trajectory samples (labels: plans; the future driven in {len(future_eps)} episodes without plans):")
-        return format_counts(counts, title, [("masked: noise in future", masked)] if future_eps else [])
+        extra = [("masked: noise in future", masked)] if future_eps else []
+        if self.cfg.stop_oversample > 1:
+            extra.append((f"stops (drawn {self.cfg.stop_oversample}x)",
+                          {s: int(sum(self.stops(ep).sum() for ep in data.split(s))) for s in SPLITS}))
+        return format_counts(counts, title, extra)
 
     def fit_normalizers(self, model: nn.Module, data: OfflineData) -> None:
         _set_image_stats(model, data, self.cfg)
@@ -173,13 +182,16 @@ class TrajectoryTask:
                 b.encoder.trunk.eval()
 
     def plan(self, data: OfflineData, split: str, epoch: int | None) -> list[Any]:
-        """Training (``epoch`` given): shuffled clips of ``clip_len``; evaluation: fixed long clips."""
+        """Training (``epoch`` given): shuffled clips of ``clip_len``, the stop samples' clips repeated
+        ``stop_oversample`` times in all; evaluation: fixed long clips, each sample once."""
         eps = data.split(split)
         if epoch is None:
             clips = make_clips(eps, self.mask, 32, self.cfg.sample_stride)
             return pack_batches(clips, 64)
         rng = _epoch_rng(self.cfg.seed, epoch)
         clips = make_clips(eps, self.mask, self.cfg.clip_len, self.cfg.sample_stride, rng)
+        if self.cfg.stop_oversample > 1:
+            clips += make_clips(eps, self.stops, self.cfg.clip_len, self.cfg.sample_stride, rng) * (self.cfg.stop_oversample - 1)
         return pack_batches(clips, self.cfg.batch_size, rng, min_size=2)
 
     def batch(self, data: OfflineData, item: Any):
