@@ -22,9 +22,9 @@ import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from experiments.paths import portable
 from vtg_gym.benchmark.tasks import TASKS
 from vtg_gym.strict import json_object
-from experiments.paths import portable
 
 #: Every task of the grid: choosing on two (Train Empty, NewVeh&Town Empty) picked VTGNet's epoch 4 at
 #: 65 / 40 against the epoch soup's 55 / 40, and on the other four the soup won 35% to 12.5% (10 each).

@@ -88,9 +88,9 @@ class TrainConfig:
     motion learns to repeat it, and never learns from the image to correct a drift)."""
     stop_oversample: int = 1
     """Trajectory models: each training sample where the vehicle moves and its label stops (the
-    expert brakes to rest within 3 s: for traffic, a red light; agents/trajectory/stops.py) is drawn
-    this many times an epoch (1: as often as any other). Stops are under a tenth of the moving
-    samples, and a model that misses them drives into the car ahead."""
+    expert brakes to rest within 3 s, for the car ahead, a pedestrian or a red light;
+    agents/trajectory/stops.py) is drawn this many times an epoch (1: as often as any other).
+    Such stops are about an eighth of the training samples."""
     init_encoder: str = ""
     """Checkpoint of a model with a frame encoder (a `frame_planner`) to start every frame encoder
     from, with its image normalisation ('' = from scratch or --pretrained-backbone)."""
