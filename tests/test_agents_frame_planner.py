@@ -134,3 +134,28 @@ def test_init_weights_fine_tunes_a_released_checkpoint_and_keeps_its_normalisati
                                  init_weights=str(released)), tiny_config("cilrs"), log=lambda *_: None)
     with pytest.raises(ValueError, match="drop --zero-init-heads"):
         TrainConfig(model="vtgnet", data=data, out="x", init_weights=str(released), zero_init_heads=True)
+
+
+def test_init_input_size_fine_tunes_the_same_weights_at_another_input_size():
+    """--init-input-size: the checkpoint's weights in a model of another input size (the trunk is
+    convolutional and globally pooled), which trains and saves that size; bad sizes are named."""
+    data = fixture_dataset()
+    src_dir = scratch_dir("resize_src")
+    _train("vtgnet", src_dir, data, epochs=1, batch_size=12, clip_len=6)
+    source, _ = load_model(src_dir / "best.pt")
+    size = f"{H + 8}x{W + 16}"
+    logs = []
+    cfg = TrainConfig(model="vtgnet", data=data, out=str(scratch_dir("resize")), epochs=1, batch_size=12, clip_len=6,
+                      lr=1e-6, seed=0, progress=False, fast_cpu="off", init_weights=str(src_dir / "best.pt"),
+                      init_input_size=size)
+    res = run_training(cfg, tiny_config("vtgnet"), log=logs.append)
+    assert any(f"{H}x{W} -> {size}" in m for m in logs), logs
+    tuned, doc = load_model(res.out / "last.pt")
+    assert (doc["model"]["config"]["input_height"], doc["model"]["config"]["input_width"]) == (H + 8, W + 16)
+    start = dict(source.named_parameters())
+    drift = max(float((v.detach() - start[k].detach()).abs().max()) for k, v in tuned.named_parameters())
+    assert 0 < drift < 1e-4  # trained, from the checkpoint's weights
+    with pytest.raises(ValueError, match="--init-input-size is HxW in pixels"):
+        TrainConfig(model="vtgnet", data=data, out="x", init_weights="a.pt", init_input_size="88by200")
+    with pytest.raises(ValueError, match="give --init-weights"):
+        TrainConfig(model="vtgnet", data=data, out="x", init_input_size="88x200")

@@ -10,7 +10,7 @@ import torch
 
 import vtg_gym  # noqa: F401
 from agents.closed_loop import TrajectoryTracker
-from agents.closed_loop.tracker import TRAJECTORY_DT_S
+from agents.closed_loop.tracker import TRAJECTORY_DT_S, gains_for
 from agents.registry import get as get_model
 from agents.train.checkpoint import save_checkpoint
 from agents_helpers import scratch_dir, tiny_config
@@ -60,6 +60,39 @@ def test_tracker_steers_towards_the_plan_and_brakes_for_a_stop():
     assert throttle == 0.0 and brake == 1.0
     slower = straight * [1, 1, 0.25]
     assert tracker.act(slower, 8.0)[2] > 0.0
+
+
+def slowing_plan(v0=10.0, v_end=4.0):
+    """A straight plan that slows evenly from v0 to v_end over its 3 s (never below stop speed)."""
+    t = np.arange(1, 23) * TRAJECTORY_DT_S
+    v = v0 + (v_end - v0) * t / t[-1]
+    s = np.cumsum(v * TRAJECTORY_DT_S)
+    return np.stack([np.zeros(22), s, v], 1)
+
+
+def test_profile_braking_reaches_each_planned_speed_where_the_plan_says():
+    """(v^2 - v_i^2) / (2 s_i), largest over the slower points; off by default, on above its threshold."""
+    plan = slowing_plan()
+    tracker = TrajectoryTracker(VEHICLES["car"])
+    s = np.cumsum(np.linalg.norm(np.diff(np.vstack([[0, 0], plan[:, :2]]), axis=0), axis=1))
+    expected = max((10.0 ** 2 - v ** 2) / (2 * d) for v, d in zip(plan[:, 2], s) if v < 10.0)
+    assert tracker.profile_decel(plan, 10.0) == pytest.approx(expected)
+    assert tracker.profile_decel(plan, 3.0) == 0.0  # every point faster: nothing to brake for
+    default = tracker.act(plan, 10.0)
+    on = TrajectoryTracker(VEHICLES["car"], gains_for(VEHICLES["car"], {"profile_decel_min_m_s2": 0.5}))
+    braked = on.act(plan, 10.0)
+    assert braked[2] > default[2] and braked[1] == 0.0
+    above = TrajectoryTracker(VEHICLES["car"], gains_for(VEHICLES["car"], {"profile_decel_min_m_s2": expected + 0.1}))
+    assert above.act(plan, 10.0)[2] == pytest.approx(default[2])  # below the threshold: the PI alone
+
+
+def test_tracker_overrides_are_checked_by_name_and_value():
+    with pytest.raises(ValueError, match="unknown tracker gains \\['profile_brake'\\]"):
+        gains_for(VEHICLES["car"], {"profile_brake": 1.0})
+    with pytest.raises(ValueError, match="profile_decel_min_m_s2 must be >= 0"):
+        gains_for(VEHICLES["car"], {"profile_decel_min_m_s2": -1.0})
+    moto = gains_for(VEHICLES["motorcycle"], {"profile_decel_min_m_s2": 1.0})
+    assert moto.profile_decel_min_m_s2 == 1.0 and moto.plan_origin_m < -1.0  # the vehicle's own gains kept
 
 
 @pytest.mark.parametrize("speed", [0.0, 2.0, 8.0])
@@ -167,6 +200,8 @@ def test_benchmark_runs_a_learned_agent(checkpoints, tmp_path):
     assert len(trace["sigma_lat_m"]) == ep["steps"] and all(s > 0 for s in trace["sigma_lat_m"])
     jumps = trace["plan_jump_m"]
     assert jumps[0] is None and len(jumps) == ep["steps"] and all(j >= 0 for j in jumps[1:])
+    assert len(trace["brake"]) == ep["steps"] and all(0.0 <= b <= 1.0 for b in trace["brake"])
+    assert len(trace["plan_min_speed_m_s"]) == ep["steps"] and all(v is not None for v in trace["plan_min_speed_m_s"])
 
 
 @pytest.mark.parametrize("raw, applied", [((0.1, 0.9, 0.0003), (0.1, 0.9, 0.0)),   # regression's tiny brake: none

@@ -30,6 +30,7 @@ from agents.registry import get as get_model
 from agents.release import released
 from agents.train.checkpoint import load_model
 from vtg_gym.agent import EpisodeDescription, describe
+from vtg_gym.vehicles.spec import CAR
 
 
 class TrajectoryAgent:
@@ -50,6 +51,8 @@ class TrajectoryAgent:
         to float rounding, about half the time per step). None (the default): fused when the model is
         the full VTGNet, unfused for every other model; True: fused, or an error naming why not;
         False: the model's own forward (how the Table IV rows of stop 29 were driven).
+    tracker: overrides of the tracker's gains for every vehicle (``TrackerGains`` field -> value, e.g.
+        ``{"profile_decel_min_m_s2": 1.0}``) on top of ``TRACKER_GAINS``; an unknown name is an error.
     """
 
     needs_camera = True
@@ -57,11 +60,13 @@ class TrajectoryAgent:
 
     def __init__(self, checkpoint: str = "", threads: int = 1, safe_stop_sigma_m: float = 0.0,
                  release: str = "vtgnet", straight_history: bool = False, current_frame_only: bool = False,
-                 fused: bool | None = None):
+                 fused: bool | None = None, tracker: dict[str, float] | None = None):
         if safe_stop_sigma_m < 0:
             raise ValueError(f"safe_stop_sigma_m must be >= 0 (0: off), got {safe_stop_sigma_m}")
         self.safe_stop_sigma_m = float(safe_stop_sigma_m)
         self.safe_stopping = False
+        self.tracker_overrides = dict(tracker or {})
+        gains_for(CAR, self.tracker_overrides)  # a bad name fails here, not at the first reset
         torch.set_num_threads(int(threads))
         checkpoint = checkpoint or str(released(release))
         self.model, doc = load_model(checkpoint)
@@ -84,12 +89,13 @@ class TrajectoryAgent:
         self.last_lateral_sigma_m: float | None = None
         self.plan_jump = PlanJump()
         self.last_plan_jump_m: float | None = None
+        self.last_action: np.ndarray | None = None
 
     def reset(self, episode: EpisodeDescription | Any) -> None:
         """Start an episode: the tracker for ``episode``'s vehicle and control period (the older call,
         ``reset(env)``, is accepted too); the planner forgets its history."""
         desc = describe(episode)
-        self.tracker = TrajectoryTracker(desc.vehicle, gains_for(desc.vehicle), dt_s=desc.dt_s)
+        self.tracker = TrajectoryTracker(desc.vehicle, gains_for(desc.vehicle, self.tracker_overrides), dt_s=desc.dt_s)
         self.yaw_rate = YawRate(desc.dt_s)
         self.planner.reset()
         self.plan_jump.reset()
@@ -116,15 +122,21 @@ class TrajectoryAgent:
             plan = plan.copy()
             t = TRAJECTORY_DT_S * np.arange(1, len(plan) + 1)
             plan[:, 2] = np.maximum(speed - self.SAFE_STOP_DECEL_M_S2 * t, 0.0)
-        return self.tracker.act(plan, speed, self.yaw_rate.update(yaw))
+        self.last_action = self.tracker.act(plan, speed, self.yaw_rate.update(yaw))
+        return self.last_action
 
     def signals(self) -> dict[str, float | None]:
         """What the benchmark traces per step: the plan's uncertainty [m] (``sigma_m``: mean sigma of
         x and y over all 22 points; ``sigma_lat_m``: of x over the first 1.5 s), how far the plan moved
         since the last step (``plan_jump_m``, ``agents.closed_loop.plan_signals``) and whether it
-        safe-stops."""
+        safe-stops), and what the plan asks of the speed: its slowest point (``plan_min_speed_m_s``, the
+        plan as the network gave it) and the brake the tracker applies (``brake``, 0..1), so a collision
+        can be told apart into "the plan never slowed" and "it slowed, the vehicle did not in time"."""
+        plan, action = self.last_plan, self.last_action
         return {"sigma_m": self.last_uncertainty, "sigma_lat_m": self.last_lateral_sigma_m,
-                "plan_jump_m": self.last_plan_jump_m, "safe_stop": float(self.safe_stopping)}
+                "plan_jump_m": self.last_plan_jump_m, "safe_stop": float(self.safe_stopping),
+                "plan_min_speed_m_s": None if plan is None else float(plan[:, 2].min()),
+                "brake": None if action is None else float(action[2])}
 
 
 class ControlAgent:

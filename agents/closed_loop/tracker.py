@@ -16,6 +16,8 @@ braking) from its spec and its gains from ``TRACKER_GAINS``.
 * Stopping: where the plan comes to a stop (its speed falls below ``stop_speed_m_s``), the tracker
   brakes at least hard enough to stand still there, ``v^2 / (2 d)``: a plan is a place to stop, not only
   a speed, and a speed loop alone lags behind a sudden stop (a pedestrian stepping out).
+* Slowing (``profile_decel_min_m_s2``, off unless set): the same for every slower point of the plan,
+  ``(v^2 - v_i^2) / (2 s_i)``, to be at the plan's speed where the plan says, not only its stops.
 
 A trajectory is 22 points (x right [m], y forward [m], v [m/s]) in the body frame at the current step,
 ``TRAJECTORY_DT_S`` apart (2 control steps at 15 Hz), as VTGNet predicts them. Its origin is the
@@ -24,6 +26,7 @@ vehicle origin (the centre of the wheelbase on the ground).
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -59,6 +62,10 @@ class TrackerGains:
     plan_origin_m: where the plan's origin lies ahead of this vehicle's origin [m]. A network trained on
         one vehicle's camera plans from where that vehicle's origin would be behind the camera; on a
         vehicle whose camera sits elsewhere the plan is shifted by the difference of the mounts.
+    profile_decel_min_m_s2: brake for the plan's speed profile: where reaching a slower plan point at its
+        planned speed, ``(v^2 - v_i^2) / (2 s_i)`` over the distance ``s_i`` to it, needs more
+        deceleration than this, the tracker brakes at least that hard (inf: off; only the plan's stop
+        and its speed ``speed_preview_s`` ahead are followed) [m/s^2].
     """
 
     lookahead_min_m: float = 3.0
@@ -74,6 +81,11 @@ class TrackerGains:
     integral_limit_m: float = 4.0
     stop_speed_m_s: float = 0.3
     plan_origin_m: float = 0.0
+    profile_decel_min_m_s2: float = math.inf
+
+    def __post_init__(self) -> None:
+        if not self.profile_decel_min_m_s2 >= 0:
+            raise ValueError(f"profile_decel_min_m_s2 must be >= 0 (inf: off), got {self.profile_decel_min_m_s2}")
 
 
 #: Gains per vehicle name (geometry and actuator limits come from the vehicle spec). The car uses the
@@ -89,10 +101,18 @@ TRACKER_GAINS: dict[str, TrackerGains] = {
 }
 
 
-def gains_for(spec: VehicleSpec) -> TrackerGains:
+def gains_for(spec: VehicleSpec, overrides: dict[str, float] | None = None) -> TrackerGains:
+    """The tracker gains for ``spec``'s vehicle, with ``overrides`` (TrackerGains field -> value) on top."""
     if spec.name not in TRACKER_GAINS:
         raise ValueError(f"no tracker gains for vehicle {spec.name!r}; known vehicles are {sorted(TRACKER_GAINS)}")
-    return TRACKER_GAINS[spec.name]
+    gains = TRACKER_GAINS[spec.name]
+    if overrides:
+        known = {f.name for f in dataclasses.fields(TrackerGains)}
+        unknown = sorted(set(overrides) - known)
+        if unknown:
+            raise ValueError(f"unknown tracker gains {unknown}; TrackerGains has {sorted(known)}")
+        gains = dataclasses.replace(gains, **{k: float(v) for k, v in overrides.items()})
+    return gains
 
 
 class YawRate:
@@ -177,6 +197,18 @@ class TrajectoryTracker:
         stays = (traj[:, 2] < self.gains.stop_speed_m_s) & (s[-1] - s < 0.5)
         return float(s[np.argmax(stays)]) if stays.any() else math.inf
 
+    def profile_decel(self, trajectory: np.ndarray, speed: float) -> float:
+        """The deceleration [m/s^2] that brings ``speed`` down to every slower point's planned speed by
+        the time the vehicle reaches it along the plan (the largest of them; 0 when none is slower)."""
+        traj = np.asarray(trajectory, dtype=float)
+        pts = np.vstack([[0.0, 0.0], traj[:, :2]])
+        s = np.cumsum(np.linalg.norm(np.diff(pts, axis=0), axis=1)) + self.gains.plan_origin_m
+        v = np.maximum(traj[:, 2], 0.0)
+        slower = (v < speed) & (s > 0.0)
+        if not slower.any():
+            return 0.0
+        return float(np.max((speed * speed - v[slower] ** 2) / (2.0 * np.maximum(s[slower], 0.05))))
+
     def act(self, trajectory: np.ndarray, speed: float, yaw_rate: float = 0.0) -> np.ndarray:
         trajectory = np.asarray(trajectory, dtype=float)
         target = self.target_speed(trajectory, speed)
@@ -185,5 +217,9 @@ class TrajectoryTracker:
         steer = self.steer(trajectory, speed, yaw_rate)
         stop = self.stop_distance(trajectory) + self.gains.plan_origin_m  # from this vehicle's origin
         min_decel = speed * speed / (2.0 * max(stop, 0.05)) if math.isfinite(stop) and speed > 0.0 else 0.0
+        if math.isfinite(self.gains.profile_decel_min_m_s2):
+            profile = self.profile_decel(trajectory, speed)
+            if profile > self.gains.profile_decel_min_m_s2:
+                min_decel = max(min_decel, profile)
         throttle, brake = self.speed.control(target, speed, self.dt_s, min_decel=min_decel)
         return np.array([steer, throttle, brake], dtype=np.float32)

@@ -18,6 +18,17 @@ import torch
 import torch.nn.functional as F
 
 
+def parse_size(text: str, what: str = "a size") -> tuple[int, int]:
+    """'88x200' -> (88, 200): an image size HxW in pixels; anything else is an error naming the form."""
+    try:
+        h, w = (int(v) for v in str(text).lower().split("x"))
+    except ValueError:
+        raise ValueError(f"{what} is HxW in pixels, e.g. 88x200; got {text!r}") from None
+    if h < 16 or w < 16:
+        raise ValueError(f"{what} must be at least 16x16 pixels, got {text!r}")
+    return h, w
+
+
 def to_model_frames(images: np.ndarray, height: int, width: int, chunk: int = 256) -> torch.Tensor:
     """uint8 [T,h,w,3] -> uint8 [T,3,height,width]; resized (bilinear, antialiased) only if needed."""
     images = np.asarray(images)

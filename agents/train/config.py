@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 from typing import Literal
 
 from agents import registry
+from agents.data.frames import parse_size
 
 
 def native_bf16() -> bool:
@@ -99,6 +100,10 @@ class TrainConfig:
     agents/checkpoints/vtgnet.pt) to start every weight from, its image, motion and output
     normalisations included: fine-tuning, e.g. on a new DAgger round. The model's options come from
     the checkpoint ('' = a new model)."""
+    init_input_size: str = ""
+    """With --init-weights: fine-tune at this input size HxW [px] (e.g. 88x200, the camera's own)
+    instead of the checkpoint's; the MobileNet-V2 trunk is convolutional and globally pooled, so the
+    same weights apply at any size ('' = the checkpoint's)."""
     freeze_trunk: bool = False
     """Trajectory models: keep the MobileNet-V2 trunks fixed (with --init-encoder or --init-weights): each frame's pooled
     features are computed once and cached, and only the projections and generators train."""
@@ -164,6 +169,11 @@ class TrainConfig:
         if self.freeze_trunk and not (self.init_encoder or self.init_weights):
             raise ValueError("--freeze-trunk needs --init-encoder or --init-weights (a frozen random trunk "
                              "learns nothing)")
+        if self.init_input_size:
+            if not self.init_weights:
+                raise ValueError("--init-input-size resizes the input of an --init-weights checkpoint; give --init-weights "
+                                 "(a new model takes its size from --input-height / --input-width)")
+            parse_size(self.init_input_size, "--init-input-size")
         if self.init_weights:
             clash = [flag for flag, on in (("--init-encoder", self.init_encoder), ("--zero-init-heads", self.zero_init_heads),
                                            ("--pretrained-backbone", self.pretrained_backbone)) if on]

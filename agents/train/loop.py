@@ -22,6 +22,7 @@ from typing import Any
 import torch
 
 from agents import registry
+from agents.data.frames import parse_size
 from agents.data.offline import OfflineData
 from agents.dataclass_cli import as_dict, from_dict
 from agents.nn.frame_encoder import FrameEncoder
@@ -130,7 +131,8 @@ def run_training(cfg: TrainConfig, model_cfg: Any | None = None, log: Callable[[
         model, model_cfg = model_from_checkpoint(doc, last_path)
         state = {**_fresh_state(cfg), **doc["train"], "config": as_dict(cfg)}
     elif cfg.init_weights:
-        model, model_cfg = init_weights(cfg.model, cfg.init_weights, model_cfg, log)
+        size = parse_size(cfg.init_input_size, "--init-input-size") if cfg.init_input_size else None
+        model, model_cfg = init_weights(cfg.model, cfg.init_weights, model_cfg, log, input_size=size)
         state = _fresh_state(cfg)
     else:
         model_cfg = spec.config_cls() if model_cfg is None else model_cfg
@@ -296,21 +298,30 @@ def run_training(cfg: TrainConfig, model_cfg: Any | None = None, log: Callable[[
     return result
 
 
-def init_weights(name: str, path: str, model_cfg: Any | None, log: Callable[[str], None] = print
-                 ) -> tuple[torch.nn.Module, Any]:
+def init_weights(name: str, path: str, model_cfg: Any | None, log: Callable[[str], None] = print,
+                 input_size: tuple[int, int] | None = None) -> tuple[torch.nn.Module, Any]:
     """The model (and its config) of checkpoint ``path``, to fine-tune as a new run of model ``name``;
     model options of the command line (given or default) that differ from the checkpoint's are named in
-    the log: the checkpoint's hold."""
+    the log: the checkpoint's hold, except the input size when ``input_size`` (height, width) [px] is
+    given: the same weights then serve a model of that size."""
     doc = read_checkpoint(path)
     if doc["model"]["name"] != name:
         raise ValueError(f"--init-weights {path} is a {doc['model']['name']!r} model, not --model {name!r}")
     model, saved_cfg = model_from_checkpoint(doc, Path(path))  # fp32, a released fp16 file's weights cast up
     if model_cfg is not None:
+        resized = ("input_height", "input_width") if input_size is not None else ()
         differ = {f.name: (getattr(saved_cfg, f.name), getattr(model_cfg, f.name)) for f in fields(saved_cfg)
-                  if getattr(saved_cfg, f.name) != getattr(model_cfg, f.name)}
+                  if f.name not in resized and getattr(saved_cfg, f.name) != getattr(model_cfg, f.name)}
         if differ:
             log("--init-weights keeps the checkpoint's model options: "
                 + ", ".join(f"{k}={a!r} (command line: {b!r})" for k, (a, b) in differ.items()))
+    if input_size is not None and input_size != (saved_cfg.input_height, saved_cfg.input_width):
+        resized_cfg = replace(saved_cfg, input_height=input_size[0], input_width=input_size[1])
+        resized = registry.get(name).make(resized_cfg)
+        resized.load_state_dict(model.state_dict())  # no weight depends on the input size
+        log(f"input size {saved_cfg.input_height}x{saved_cfg.input_width} -> {input_size[0]}x{input_size[1]} "
+            "(--init-input-size)")
+        model, saved_cfg = resized, resized_cfg
     log(f"every weight started from {path} ({name}, its normalisations kept)")
     return model, saved_cfg
 

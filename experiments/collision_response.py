@@ -1,0 +1,121 @@
+"""Before a trajectory agent collided: did its plan slow down, and did the vehicle brake?
+
+    python -m experiments.collision_response --run ~/vtg_runs/diag33/release [--run ... ] \\
+        [--out experiments/results/collision_response]
+
+A collision with traffic is either the plan's fault (it never slowed for what the expert would brake
+for: a perception or learning problem) or the tracker's (the plan slowed, the vehicle did not in
+time). The benchmark traces, per step, the speed and what a ``TrajectoryAgent`` reports
+(``signals()``): ``plan_min_speed_m_s``, the slowest point of its 3 s plan, and ``brake``, the brake the
+tracker applied. For each run and collision class this prints the medians over its collisions of
+the speed at impact and 1 and 2 s before, the plan's slowest point 1 and 2 s before, and the share of
+collisions whose plan asked for less than half the current speed, or whose tracker braked (above
+``--brake``), at any step within ``--window`` s before.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+
+@dataclass
+class CollisionResponseConfig:
+    """Plan speed and braking before each collision of benchmark runs."""
+
+    run: tuple[str, ...]
+    """Benchmark output directories of a trajectory agent (each with episodes/<task>/ep_*.json)."""
+    window: float = 3.0
+    """Seconds before the collision to look for a slowing plan or a brake [s]."""
+    brake: float = 0.05
+    """A brake above this counts as braking (0..1)."""
+    out: str = ""
+    """Directory for collision_response.md and .json ('' = print only)."""
+
+    def __post_init__(self) -> None:
+        if not self.run:
+            raise ValueError("--run needs at least one benchmark directory")
+        if self.window <= 0:
+            raise ValueError(f"--window must be > 0 s, got {self.window}")
+
+
+def _at(t: np.ndarray, a: np.ndarray, t_query: float) -> float:
+    return float(a[min(int(np.searchsorted(t, t_query)), len(a) - 1)])
+
+
+def episode_response(ep: dict, window_s: float, brake_min: float) -> dict:
+    """One collision episode's numbers (see the module doc)."""
+    tr = ep["trace"]
+    missing = [k for k in ("plan_min_speed_m_s", "brake") if k not in tr]
+    if missing:
+        raise ValueError(f"episode {ep['task']}/{ep['index']} has no {missing} trace: run the benchmark with a "
+                         "trajectory agent of this version (agents.closed_loop.TrajectoryAgent.signals)")
+    t = np.asarray(tr["time_s"], float)
+    v = np.asarray(tr["speed"], float)
+    plan = np.array([np.nan if x is None else x for x in tr["plan_min_speed_m_s"]], float)
+    brake = np.array([0.0 if x is None else x for x in tr["brake"]], float)
+    end = t[-1]
+    w = t >= end - window_s
+    return {"class": ep["collision"], "speed_m_s": float(v[-1]), "speed_1s": _at(t, v, end - 1), "speed_2s": _at(t, v, end - 2),
+            "plan_min_1s": _at(t, plan, end - 1), "plan_min_2s": _at(t, plan, end - 2),
+            "plan_slowed": bool(np.any(plan[w] < 0.5 * v[w])), "braked": bool(np.any(brake[w] > brake_min))}
+
+
+def summarise(run: Path, window_s: float, brake_min: float) -> dict[str, dict]:
+    """Per collision class: the count and the medians / shares over its episodes."""
+    files = sorted(run.glob("episodes/*/ep_*.json"))
+    if not files:
+        raise ValueError(f"{run} holds no episodes/<task>/ep_*.json: not a benchmark directory")
+    rows = [episode_response(ep, window_s, brake_min) for ep in (json.loads(f.read_text()) for f in files)
+            if ep["outcome"] == "collision"]
+    out = {}
+    for cls in sorted({r["class"] for r in rows}):
+        rs = [r for r in rows if r["class"] == cls]
+        agg = {"collisions": len(rs)}
+        for k in ("speed_m_s", "speed_1s", "speed_2s", "plan_min_1s", "plan_min_2s"):
+            agg[k] = round(float(np.nanmedian([r[k] for r in rs])), 1)
+        for k in ("plan_slowed", "braked"):
+            agg[k] = round(float(np.mean([r[k] for r in rs])), 2)
+        out[cls] = agg
+    return out
+
+
+def to_markdown(result: dict, cfg: CollisionResponseConfig) -> str:
+    lines = ["# Before each collision: the plan's speed and the brake", "",
+             f"Medians over the collisions of each class; `plan slowed`: share whose plan asked for under half "
+             f"the current speed, `braked`: share whose tracker braked (> {cfg.brake}), within {cfg.window:g} s "
+             "before.", "",
+             "| run | class | collisions | speed at impact / -1 s / -2 s [m/s] | plan's slowest -1 s / -2 s [m/s] "
+             "| plan slowed | braked |", "|---|---|---|---|---|---|---|"]
+    for run, classes in result.items():
+        for cls, a in classes.items():
+            lines.append(f"| {run} | {cls} | {a['collisions']} | {a['speed_m_s']:g} / {a['speed_1s']:g} / {a['speed_2s']:g} "
+                         f"| {a['plan_min_1s']:g} / {a['plan_min_2s']:g} | {a['plan_slowed']:.0%} | {a['braked']:.0%} |")
+    return "\n".join(lines) + "\n"
+
+
+def main(argv: list[str] | None = None) -> int:
+    from agents.dataclass_cli import parse
+
+    try:
+        cfg = parse(CollisionResponseConfig, argv, prog="python -m experiments.collision_response")
+        result = {Path(r).name: summarise(Path(r), cfg.window, cfg.brake) for r in cfg.run}
+    except ValueError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    text = to_markdown(result, cfg)
+    print(text)
+    if cfg.out:
+        d = Path(cfg.out)
+        d.mkdir(parents=True, exist_ok=True)
+        (d / "collision_response.md").write_text(text)
+        (d / "collision_response.json").write_text(json.dumps(result, indent=2))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
