@@ -15,6 +15,7 @@ from agents.registry import get as get_model
 from agents.train.checkpoint import save_checkpoint
 from agents_helpers import scratch_dir, tiny_config
 from vtg_gym.agent import EpisodeDescription, make_agent
+from vtg_gym.sensors.camera import CameraConfig
 from vtg_gym.vehicles.spec import VEHICLES
 
 
@@ -175,6 +176,35 @@ def test_trajectory_agent_drives_where_its_plan_says(checkpoints, side, sign):
             assert abs(turned) < 0.02, turned
     finally:
         env.close()
+
+
+def test_cautious_speed_lowers_the_plan_by_its_predicted_sigma(checkpoints):
+    """cautious_sigmas=k: the tracker gets max(v - k sigma_v, 0), the path unchanged; a plan without
+    uncertainty is an error; a negative k is refused."""
+    from agents.trajectory.output import TrajectoryOutput
+
+    t = TRAJECTORY_DT_S * np.arange(1, 23)
+    plan = np.stack([np.zeros(22), 8.0 * t, np.full(22, 8.0)], 1)
+    log_var = np.zeros((22, 3))
+    log_var[:, 2] = 2 * np.log(np.linspace(0.5, 5.0, 22))  # sigma_v from 0.5 to 5 m/s
+    out = TrajectoryOutput(torch.tensor(plan[None], dtype=torch.float32), torch.tensor(log_var[None], dtype=torch.float32), None)
+    tracked = []
+    drv = make_agent("vtgnet", checkpoint=checkpoints["vtgnet"], cautious_sigmas=2.0)
+    drv.planner.step = lambda *a: out
+    drv.reset(EpisodeDescription(vehicle=VEHICLES["car"], dt_s=1 / 15, camera=CameraConfig(), camera_enabled=True,
+                                 privileged_info=False, observation_space=None, action_space=None))
+    drv.tracker.act = lambda traj, speed, yaw_rate: tracked.append(traj) or np.zeros(3, np.float32)
+    obs = {"image": np.zeros((88, 200, 3), np.uint8), "speed": np.array([8.0]), "command": 2,
+           "odometry": np.zeros(3)}
+    drv.act(obs, {})
+    np.testing.assert_allclose(tracked[0][:, 2], np.maximum(8.0 - 2.0 * np.linspace(0.5, 5.0, 22), 0.0), atol=1e-4)
+    np.testing.assert_allclose(tracked[0][:, :2], plan[:, :2], atol=1e-5)
+    assert drv.last_plan[0, 2] == pytest.approx(8.0)  # the plan as the model gave it is what is traced
+    drv.planner.step = lambda *a: TrajectoryOutput(out.trajectory, None, None)
+    with pytest.raises(ValueError, match="needs a model that predicts its uncertainty"):
+        drv.act(obs, {})
+    with pytest.raises(ValueError, match="cautious_sigmas must be >= 0"):
+        make_agent("vtgnet", checkpoint=checkpoints["vtgnet"], cautious_sigmas=-1.0)
 
 
 def test_wrong_kind_of_checkpoint_is_a_clear_error(checkpoints):

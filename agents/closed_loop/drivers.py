@@ -51,6 +51,10 @@ class TrajectoryAgent:
         to float rounding, about half the time per step). None (the default): fused when the model is
         the full VTGNet, unfused for every other model; True: fused, or an error naming why not;
         False: the model's own forward (how the Table IV rows of stop 29 were driven).
+    cautious_sigmas: the plan's speeds are lowered by this many of their own predicted standard
+        deviations before they are tracked, ``max(v - k sigma_v, 0)``: where the model is unsure whether
+        to stop (a plan that averages following and stopping) it slows more (0: off; models without
+        uncertainty: an error).
     tracker: overrides of the tracker's gains for every vehicle (``TrackerGains`` field -> value, e.g.
         ``{"profile_decel_min_m_s2": 1.0}``) on top of ``TRACKER_GAINS``; an unknown name is an error.
     """
@@ -60,10 +64,13 @@ class TrajectoryAgent:
 
     def __init__(self, checkpoint: str = "", threads: int = 1, safe_stop_sigma_m: float = 0.0,
                  release: str = "vtgnet", straight_history: bool = False, current_frame_only: bool = False,
-                 fused: bool | None = None, tracker: dict[str, float] | None = None):
+                 fused: bool | None = None, tracker: dict[str, float] | None = None, cautious_sigmas: float = 0.0):
         if safe_stop_sigma_m < 0:
             raise ValueError(f"safe_stop_sigma_m must be >= 0 (0: off), got {safe_stop_sigma_m}")
         self.safe_stop_sigma_m = float(safe_stop_sigma_m)
+        if not cautious_sigmas >= 0:
+            raise ValueError(f"cautious_sigmas must be >= 0 (0: off), got {cautious_sigmas}")
+        self.cautious_sigmas = float(cautious_sigmas)
         self.safe_stopping = False
         self.tracker_overrides = dict(tracker or {})
         gains_for(CAR, self.tracker_overrides)  # a bad name fails here, not at the first reset
@@ -116,6 +123,12 @@ class TrajectoryAgent:
             self.last_uncertainty = float(sigma.mean())
             self.last_lateral_sigma_m = float(sigma[:NEAR_POINTS, 0].mean())
         self.last_plan_jump_m = self.plan_jump.update(plan[:, :2], x, y, yaw)
+        if self.cautious_sigmas:
+            if out.log_var is None:
+                raise ValueError(f"cautious_sigmas needs a model that predicts its uncertainty; {self.model_name!r} does not")
+            plan = plan.copy()
+            sigma_v = torch.exp(0.5 * out.log_var[0, :, 2]).double().numpy()
+            plan[:, 2] = np.maximum(plan[:, 2] - self.cautious_sigmas * sigma_v, 0.0)
         self.safe_stopping = bool(self.safe_stop_sigma_m and self.last_uncertainty is not None
                                   and self.last_uncertainty > self.safe_stop_sigma_m)
         if self.safe_stopping:  # the plan's path, at speeds that brake to a stop along it
