@@ -159,3 +159,30 @@ def test_init_input_size_fine_tunes_the_same_weights_at_another_input_size():
         TrainConfig(model="vtgnet", data=data, out="x", init_weights="a.pt", init_input_size="88by200")
     with pytest.raises(ValueError, match="give --init-weights"):
         TrainConfig(model="vtgnet", data=data, out="x", init_input_size="88x200")
+
+
+def test_init_trunk_swaps_the_trunks_of_a_fine_tune_and_keeps_its_projections():
+    """--init-weights VTGNET --init-trunk FP: every branch's trunk (and the image normalisation) from
+    the frame planner, every other weight from the VTGNet checkpoint; frozen, the trunks stay so."""
+    data = fixture_dataset()
+    fp_dir, vt_dir = scratch_dir("trunk_fp"), scratch_dir("trunk_vt")
+    _train("frame_planner", fp_dir, data, epochs=1)
+    _train("vtgnet", vt_dir, data, epochs=1, batch_size=12, clip_len=6, seed=1)
+    planner, _ = load_model(fp_dir / "best.pt")
+    source, _ = load_model(vt_dir / "best.pt")
+    cfg = TrainConfig(model="vtgnet", data=data, out=str(scratch_dir("trunk_ft")), epochs=1, batch_size=12, clip_len=6,
+                      lr=1e-6, seed=0, progress=False, fast_cpu="off", init_weights=str(vt_dir / "best.pt"),
+                      init_trunk=str(fp_dir / "best.pt"), freeze_trunk=True)
+    logs = []
+    res = run_training(cfg, tiny_config("vtgnet"), log=logs.append)
+    assert any("frame trunks started from" in m for m in logs), logs
+    tuned, _ = load_model(res.out / "last.pt")
+    src = planner.encoder.trunk.state_dict()
+    for branch, before in zip(tuned.branches, source.branches):
+        for k, v in branch.encoder.trunk.state_dict().items():
+            assert torch.equal(v, src[k]), k
+        assert (branch.encoder.fc.weight - before.encoder.fc.weight).abs().max() < 1e-4  # its own projection
+        assert not torch.equal(branch.encoder.fc.weight, planner.encoder.fc.weight)
+    assert torch.equal(tuned.image_norm.mean, planner.image_norm.mean)
+    with pytest.raises(ValueError, match="give --init-weights"):
+        TrainConfig(model="vtgnet", data=data, out="x", init_trunk=str(fp_dir / "best.pt"))

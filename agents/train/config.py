@@ -104,6 +104,10 @@ class TrainConfig:
     """With --init-weights: fine-tune at this input size HxW [px] (e.g. 88x200, the camera's own)
     instead of the checkpoint's; the MobileNet-V2 trunk is convolutional and globally pooled, so the
     same weights apply at any size ('' = the checkpoint's)."""
+    init_trunk: str = ""
+    """With --init-weights: then replace every frame encoder's MobileNet-V2 trunk (not its projection)
+    and the image normalisation by those of this checkpoint's one frame encoder: e.g. a frame planner
+    fine-tuned at the --init-input-size, whose trunk has learnt that scale ('' = keep the checkpoint's)."""
     freeze_trunk: bool = False
     """Trajectory models: keep the MobileNet-V2 trunks fixed (with --init-encoder or --init-weights): each frame's pooled
     features are computed once and cached, and only the projections and generators train."""
@@ -174,6 +178,9 @@ class TrainConfig:
                 raise ValueError("--init-input-size resizes the input of an --init-weights checkpoint; give --init-weights "
                                  "(a new model takes its size from --input-height / --input-width)")
             parse_size(self.init_input_size, "--init-input-size")
+        if self.init_trunk and not self.init_weights:
+            raise ValueError("--init-trunk replaces the trunks of an --init-weights checkpoint; give --init-weights "
+                             "(a new model starts its whole frame encoders with --init-encoder)")
         if self.init_weights:
             clash = [flag for flag, on in (("--init-encoder", self.init_encoder), ("--zero-init-heads", self.zero_init_heads),
                                            ("--pretrained-backbone", self.pretrained_backbone)) if on]

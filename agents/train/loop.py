@@ -133,6 +133,8 @@ def run_training(cfg: TrainConfig, model_cfg: Any | None = None, log: Callable[[
     elif cfg.init_weights:
         size = parse_size(cfg.init_input_size, "--init-input-size") if cfg.init_input_size else None
         model, model_cfg = init_weights(cfg.model, cfg.init_weights, model_cfg, log, input_size=size)
+        if cfg.init_trunk:
+            init_encoders(model, cfg.init_trunk, log, trunk_only=True)
         state = _fresh_state(cfg)
     else:
         model_cfg = spec.config_cls() if model_cfg is None else model_cfg
@@ -326,27 +328,31 @@ def init_weights(name: str, path: str, model_cfg: Any | None, log: Callable[[str
     return model, saved_cfg
 
 
-def init_encoders(model: torch.nn.Module, path: str, log: Callable[[str], None] = print) -> None:
+def init_encoders(model: torch.nn.Module, path: str, log: Callable[[str], None] = print,
+                  trunk_only: bool = False) -> None:
     """Start every ``FrameEncoder`` of ``model`` (and its image normalisation) from the frame encoder of
-    the model in checkpoint ``path`` (a frame planner, or any model with one encoder)."""
+    the model in checkpoint ``path`` (a frame planner, or any model with one encoder); ``trunk_only``:
+    its MobileNet-V2 trunk alone, each encoder's projection kept (``--init-trunk``)."""
+    flag = "--init-trunk" if trunk_only else "--init-encoder"
     doc = read_checkpoint(path)
     source, _ = model_from_checkpoint(doc, Path(path))
     encoders = [m for m in source.modules() if isinstance(m, FrameEncoder)]
     if len(encoders) != 1:
-        raise ValueError(f"--init-encoder {path}: a {doc['model']['name']!r} model has {len(encoders)} frame "
+        raise ValueError(f"{flag} {path}: a {doc['model']['name']!r} model has {len(encoders)} frame "
                          "encoders; expected one (train a frame_planner)")
-    state = encoders[0].state_dict()
+    state = (encoders[0].trunk if trunk_only else encoders[0]).state_dict()
     targets = [m for m in model.modules() if isinstance(m, FrameEncoder)]
     if not targets:
-        raise ValueError("--init-encoder: this model has no frame encoder")
+        raise ValueError(f"{flag}: this model has no frame encoder")
     for enc in targets:
         try:
-            enc.load_state_dict(state)
+            (enc.trunk if trunk_only else enc).load_state_dict(state)
         except RuntimeError as e:
-            raise ValueError(f"--init-encoder {path}: its frame encoder does not fit this model's (the "
+            raise ValueError(f"{flag} {path}: its frame encoder does not fit this model's (the "
                              f"MobileNet width and feature size must match): {e}") from e
     model.image_norm.set(source.image_norm.mean, source.image_norm.std)
-    log(f"frame encoders started from {path} ({doc['model']['name']}, {len(targets)} encoders)")
+    log(f"frame {'trunks' if trunk_only else 'encoders'} started from {path} ({doc['model']['name']}, "
+        f"{len(targets)} encoders)")
 
 
 def _result(out: Path, state: dict[str, Any]) -> TrainResult:
