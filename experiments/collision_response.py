@@ -22,6 +22,8 @@ from pathlib import Path
 
 import numpy as np
 
+from experiments.result_files import write_results
+
 
 @dataclass
 class CollisionResponseConfig:
@@ -110,12 +112,11 @@ def main(argv: list[str] | None = None) -> int:
     text = to_markdown(result, cfg)
     print(text)
     if cfg.out:
-        d = Path(cfg.out)
-        d.mkdir(parents=True, exist_ok=True)
-        (d / "collision_response.md").write_text(text)
-        (d / "collision_response.json").write_text(json.dumps(result, indent=2))
+        write_results(cfg.out, "collision_response", text, result)
     return 0
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    from vtg_gym.cli_main import run_main
+
+    run_main(main)

@@ -17,16 +17,15 @@ the weathered image over those pixels, 0-255) in each weather.
 
 from __future__ import annotations
 
-import json
 import sys
 from dataclasses import asdict, dataclass, field
-from pathlib import Path
 
 import numpy as np
 import torch
 import torch.nn.functional as F
 
 from agents.data.frames import parse_size
+from experiments.result_files import write_results
 from vtg_gym.weather.presets import WEATHERS
 
 
@@ -131,7 +130,7 @@ class Scene:
         from vtg_gym.weather.effects import WeatherRenderer
         from vtg_gym.weather.presets import get_weather
 
-        cam = self.base.config.camera
+        cam = self.base.config.camera  # a fresh renderer per image: the same rain with and without the person
         renderer = WeatherRenderer(get_weather(weather), cam.height, cam.width, cam.far_m, seed=0)
         return renderer.apply(frame, pose).astype(np.float32)
 
@@ -210,12 +209,11 @@ def main(argv: list[str] | None = None) -> int:
     text = to_markdown(result)
     print(text)
     if cfg.out:
-        d = Path(cfg.out)
-        d.mkdir(parents=True, exist_ok=True)
-        (d / "pedestrian_pixels.md").write_text(text)
-        (d / "pedestrian_pixels.json").write_text(json.dumps(result, indent=2))
+        write_results(cfg.out, "pedestrian_pixels", text, result)
     return 0
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    from vtg_gym.cli_main import run_main
+
+    run_main(main)

@@ -23,10 +23,8 @@ as ``TrajectoryPlanner(straight_history=True)`` drives). Only the frames can sho
 
 from __future__ import annotations
 
-import json
 import sys
 from dataclasses import asdict, dataclass, field
-from pathlib import Path
 
 import numpy as np
 import torch
@@ -34,6 +32,7 @@ import torch
 from agents.data.splits import EVAL_SPLITS
 from agents.trajectory.spec import STRIDE
 from agents.trajectory.stops import MOVING_SPEED_M_S, STOP_SPEED_M_S, stop_samples
+from experiments.result_files import write_results
 
 
 @dataclass
@@ -184,10 +183,7 @@ def main(argv: list[str] | None = None) -> int:
     text = render(out)
     print(text)
     if cfg.out:
-        d = Path(cfg.out)
-        d.mkdir(parents=True, exist_ok=True)
-        (d / "stop_response.md").write_text(text)
-        (d / "stop_response.json").write_text(json.dumps(out, indent=2))
+        write_results(cfg.out, "stop_response", text, out)
     return 0
 
 

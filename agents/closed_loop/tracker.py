@@ -115,6 +115,12 @@ def gains_for(spec: VehicleSpec, overrides: dict[str, float] | None = None) -> T
     return gains
 
 
+def distance_along(trajectory: np.ndarray) -> np.ndarray:
+    """Distance [m] along the plan from its origin to each of its points."""
+    pts = np.vstack([[0.0, 0.0], np.asarray(trajectory, dtype=float)[:, :2]])
+    return np.cumsum(np.linalg.norm(np.diff(pts, axis=0), axis=1))
+
+
 class YawRate:
     """The yaw rate [rad/s] from successive headings (the odometry's yaw), one per control step."""
 
@@ -192,8 +198,7 @@ class TrajectoryTracker:
         ``stop_speed_m_s`` from which it moves less than 0.5 m more (inf: no stop; a plan that starts
         slowly from rest and then drives on is no stop)."""
         traj = np.asarray(trajectory, dtype=float)
-        pts = np.vstack([[0.0, 0.0], traj[:, :2]])
-        s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(pts, axis=0), axis=1))])[1:]
+        s = distance_along(traj)
         stays = (traj[:, 2] < self.gains.stop_speed_m_s) & (s[-1] - s < 0.5)
         return float(s[np.argmax(stays)]) if stays.any() else math.inf
 
@@ -201,8 +206,7 @@ class TrajectoryTracker:
         """The deceleration [m/s^2] that brings ``speed`` down to every slower point's planned speed by
         the time the vehicle reaches it along the plan (the largest of them; 0 when none is slower)."""
         traj = np.asarray(trajectory, dtype=float)
-        pts = np.vstack([[0.0, 0.0], traj[:, :2]])
-        s = np.cumsum(np.linalg.norm(np.diff(pts, axis=0), axis=1)) + self.gains.plan_origin_m
+        s = distance_along(traj) + self.gains.plan_origin_m  # from this vehicle's origin
         v = np.maximum(traj[:, 2], 0.0)
         slower = (v < speed) & (s > 0.0)
         if not slower.any():
