@@ -2,6 +2,8 @@
 
     python -m experiments.lateral_response --model vtgnet=RUNS/vtgnet/best.pt fp=RUNS/fp_b/best.pt \
         --data DATA1 DATA2 ... [--split val] [--every 3] [--point 7]
+    python -m experiments.lateral_response --model vtgnet=agents/checkpoints/vtgnet.pt \
+        --data ~/vtg_runs/data/heldout --split all --every 1
 
 Closed-loop failures after a perturbation come from plans that do not steer back far enough. This
 measures it directly: for every sample of the split, the lateral position x of the plan's ``--point``-th
@@ -12,7 +14,8 @@ keep_straight is where the recoveries are.
 
 Every model is evaluated on the same samples: windowed models (VTGNet, its ablations, the baselines)
 on their 12-frame windows, the frame planner on each window's last frame and the current speed. The
-split is drawn as in training (``--seed``, ``--ratios``); ``--every N`` keeps every N-th episode of it.
+split is drawn as in training (``--seed``, ratios 0.7 / 0.1 / 0.2), or is every episode of a held-out
+dataset (``--split all``); ``--every N`` keeps every N-th episode of it.
 """
 
 from __future__ import annotations
@@ -34,9 +37,10 @@ class LateralResponseConfig:
     """NAME=CHECKPOINT of each model (trajectory models or the frame planner; the first windowed one
     defines the samples)."""
     data: tuple[str, ...]
-    """Dataset directories (the ones the models trained on, for their split)."""
-    split: str = field(default="val", metadata={"choices": ["train", "val", "test"]})
-    """Which split to evaluate."""
+    """Dataset directories (the ones the models trained on, for their split; or a held-out dataset
+    with --split all)."""
+    split: str = field(default="val", metadata={"choices": ["train", "val", "test", "all"]})
+    """Which split to evaluate (all: every episode, for a dataset no model trained on)."""
     every: int = 3
     """Keep every N-th episode of the split (1: all)."""
     point: int = 7
@@ -105,7 +109,7 @@ def main(argv: list[str] | None = None) -> int:
               file=sys.stderr)
         return 2
     data = OfflineData(list(cfg.data), sizes.pop(), (0.7, 0.1, 0.2), cfg.seed, frame_splits=())
-    data.splits[cfg.split] = data.splits[cfg.split][::cfg.every]
+    data.keep_every(cfg.split, cfg.every)
     windowed = {n: m for n, m in models.items() if hasattr(m, "forward_shared")}
     if not windowed:
         print("error: pass at least one windowed trajectory model (VTGNet or a baseline): its windows "
@@ -119,7 +123,8 @@ def main(argv: list[str] | None = None) -> int:
             plans[name] = (predict(m, data, cfg.split, name).trajectory if name in windowed
                            else frame_planner_predictions(m, data, ref))
     k = cfg.point
-    print(f"{len(data.split(cfg.split))} episodes of the {cfg.split} split, {len(ref.command)} samples; "
+    which = "every episode" if cfg.split == "all" else f"the {cfg.split} split"
+    print(f"{len(data.split(cfg.split))} episodes ({which}, every {cfg.every}), {len(ref.command)} samples; "
           f"lateral x of point {k} ({2 * (k + 1)} control steps ahead)")
     for c, name in enumerate(COMMANDS):
         m = ref.command == c

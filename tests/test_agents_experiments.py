@@ -80,6 +80,14 @@ def test_lateral_response_bins_the_correction_and_compares_every_model(capsys):
     text = capsys.readouterr().out
     assert "| true abs(x) [m] | n | vt MAE | vt gain | fp MAE | fp gain |" in text
     assert re.search(r"\n\| \d\.\d\d-\d\.\d\d \| \d+ \| \d+\.\d{3} \| -?\d+\.\d\d \| \d+\.\d{3} \| -?\d+\.\d\d \|", text)
+    # A held-out dataset: every episode (--split all), thinned by --every like a split.
+    from vtg_gym.dataset import Dataset
+
+    n = len(Dataset(fixture_dataset()))
+    assert main(["--model", models[0], "--data", fixture_dataset(), "--split", "all", "--every", "1"]) == 0
+    assert capsys.readouterr().out.startswith(f"{n} episodes (every episode, every 1)")
+    assert main(["--model", models[0], "--data", fixture_dataset(), "--split", "all", "--every", "2"]) == 0
+    assert capsys.readouterr().out.startswith(f"{(n + 1) // 2} episodes (every episode, every 2)")
     assert main(["--model", f"fp={paths['frame_planner']}", "--data", fixture_dataset()]) == 2
     assert "at least one windowed trajectory model" in capsys.readouterr().err
     with pytest.raises(SystemExit):

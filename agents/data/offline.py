@@ -141,11 +141,18 @@ class OfflineData:
     def split(self, name: str) -> list[EpisodeData]:
         """The episodes of split ``name`` (train, val, test), or every episode for ``"all"`` (a held-out
         dataset that no model trained on)."""
+        if name in self.splits:
+            return [self.episodes[i] for i in self.splits[name]]
         if name == "all":
             return list(self.episodes)
-        if name not in self.splits:
-            raise ValueError(f"unknown split {name!r}; valid: {EVAL_SPLITS}")
-        return [self.episodes[i] for i in self.splits[name]]
+        raise ValueError(f"unknown split {name!r}; valid: {EVAL_SPLITS}")
+
+    def keep_every(self, name: str, every: int) -> None:
+        """Thin split ``name`` (train, val, test or all) to every ``every``-th of its episodes, in order;
+        later ``split(name)`` calls return the thinned list."""
+        if every < 1:
+            raise ValueError(f"keep every N-th episode needs N >= 1, got {every}")
+        self.splits[name] = [ep.index for ep in self.split(name)][::every]
 
     def weathers(self) -> list[str]:
         return sorted({ep.weather for ep in self.episodes})
