@@ -13,7 +13,11 @@ noise is active, and written per step to ``--out``:
 * the agent's action (steer, throttle, brake);
 * for agents with a plan (``last_plan``: VTGNet, the frame planner, ``expert_plan``): the lateral x
   [m, right +] of the agent's and the expert's plan 16 control steps (about 1.1 s) and 3 s ahead, their
-  speeds 1 s ahead [m/s], and the agent's uncertainty where it has one [m].
+  speeds 1 s ahead [m/s], and the agent's uncertainty where it has one [m];
+* (in ``--out`` only) the slowest point of each plan [m/s], and the expert's obstacle decision: the
+  speed the obstacles allow [m/s], the distance to the nearest blocker [m], why (``path``, ``sweep``,
+  ``yield``, ``gate``), for whom (``pedestrian``, ``vehicle``) and the braking beyond comfortable it
+  needs [m/s^2] (``experiments.reaction_time`` reads these).
 
 The outcome at the end is the benchmark's for the same episode. Per command, the mean |x difference|
 at 1.1 s says where the plan leaves the expert's.
@@ -28,9 +32,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from vtg_gym.expert.agent import ExpertDecision
+
 POINT_1S = 7  # the plan's point 16 control steps ahead (about 1.1 s at 15 Hz)
 COLUMNS = ("time_s", "command", "lane_offset_m", "heading_error_deg", "speed_m_s", "noise", "steer", "throttle",
-           "brake", "plan_x_1s", "expert_x_1s", "plan_x_3s", "expert_x_3s", "plan_v_1s", "expert_v_1s", "sigma_m")
+           "brake", "plan_x_1s", "expert_x_1s", "plan_x_3s", "expert_x_3s", "plan_v_1s", "expert_v_1s", "sigma_m",
+           "plan_v_min", "expert_v_min", "expert_obstacle_limit_m_s", "expert_obstacle_distance_m", "expert_reason",
+           "expert_blocker", "expert_hard_decel_m_s2")
 
 
 @dataclass
@@ -67,8 +75,10 @@ class ReplayConfig:
 
 
 def step_row(obs: dict, info: dict, action: np.ndarray, plan: np.ndarray | None, expert_plan: np.ndarray,
-             sigma: float | None) -> dict[str, float]:
-    """One step's columns (``COLUMNS``); plan columns are NaN for an agent without a plan."""
+             sigma: float | None, decision: ExpertDecision | None = None) -> dict[str, float | str]:
+    """One step's columns (``COLUMNS``); plan columns are NaN for an agent without a plan. ``decision``:
+    the shadowing expert's at this step (its obstacle limit, why, for whom, and the braking beyond
+    comfortable it needs; NaN / '' without one)."""
     nan = math.nan
     row = {"time_s": float(info["time_s"]), "command": int(obs["command"]),
            "lane_offset_m": float(info["lane_offset_m"]), "heading_error_deg": math.degrees(info["heading_error_rad"]),
@@ -78,7 +88,14 @@ def step_row(obs: dict, info: dict, action: np.ndarray, plan: np.ndarray | None,
            "expert_v_1s": float(expert_plan[POINT_1S, 2]), "sigma_m": nan if sigma is None else float(sigma)}
     has = plan is not None
     row.update(plan_x_1s=float(plan[POINT_1S, 0]) if has else nan, plan_x_3s=float(plan[-1, 0]) if has else nan,
-               plan_v_1s=float(plan[POINT_1S, 2]) if has else nan)
+               plan_v_1s=float(plan[POINT_1S, 2]) if has else nan,
+               plan_v_min=float(np.min(plan[:, 2])) if has else nan, expert_v_min=float(np.min(expert_plan[:, 2])))
+    d = decision
+    row.update(expert_obstacle_limit_m_s=float(d.obstacle_limit_m_s) if d else nan,
+               expert_obstacle_distance_m=float(d.obstacle_distance_m) if d else nan,
+               expert_reason=d.reason if d else "",
+               expert_blocker=d.blocker.kind.name.lower() if d and d.blocker is not None else "",
+               expert_hard_decel_m_s2=float(d.required_decel_m_s2) if d else nan)
     return row
 
 
@@ -96,8 +113,9 @@ HEADER = ("   t_s  command  off_m hdg_deg   v_m/s n steer  thr  brk |  x@1.1s ag
           "| v@1s agent/expert | sigma_m")
 
 
-def replay(cfg: ReplayConfig, echo=print) -> tuple[dict, list[dict[str, float]]]:
-    """Drive the episode; return its final ``info`` and every step's row."""
+def replay(cfg: ReplayConfig, echo=print, bench=None) -> tuple[dict, list[dict[str, float]]]:
+    """Drive the episode; return its final ``info`` and every step's row. ``bench``: the run's own
+    ``BenchmarkConfig`` (noise, route lengths) where it is not the default one of ``cfg``'s agent and seed."""
     from vtg_gym.agent import make_agent
     from vtg_gym.benchmark.runner import BenchmarkConfig, start_episode
     from vtg_gym.benchmark.tasks import task_episodes
@@ -106,9 +124,11 @@ def replay(cfg: ReplayConfig, echo=print) -> tuple[dict, list[dict[str, float]]]
     from vtg_gym.strict import json_object
 
     kwargs = json_object(cfg.agent_kwargs, "--agent-kwargs")
-    bench = BenchmarkConfig(agent=cfg.agent, agent_kwargs=kwargs, seed=cfg.seed)
-    episode = task_episodes(cfg.task, cfg.episodes_per_task, cfg.seed)[cfg.index]
-    agent = make_agent(cfg.agent, **kwargs)
+    if bench is None:
+        bench = BenchmarkConfig(agent=cfg.agent, agent_kwargs=kwargs, seed=cfg.seed,
+                                episodes_per_task=cfg.episodes_per_task)
+    episode = task_episodes(cfg.task, bench.episodes_per_task, bench.seed)[cfg.index]
+    agent = make_agent(bench.agent, **bench.agent_kwargs)
     envs = EnvCache()
     try:
         env, obs, info = start_episode(envs, agent, bench, episode)
@@ -123,7 +143,7 @@ def replay(cfg: ReplayConfig, echo=print) -> tuple[dict, list[dict[str, float]]]
             action = np.asarray(agent.act(obs, info), dtype=float)
             expert.act(obs, info)
             row = step_row(obs, info, action, getattr(agent, "last_plan", None), expert.plan(),
-                           getattr(agent, "last_uncertainty", None))
+                           getattr(agent, "last_uncertainty", None), expert.last)
             rows.append(row)
             if (len(rows) - 1) % cfg.every == 0 or row["noise"]:
                 echo(format_row(row))

@@ -72,3 +72,76 @@ def test_pedestrian_pixels_rejects_bad_sizes_and_weathers():
         PedestrianPixelsConfig(sizes=("64-144",))
     with pytest.raises(ValueError, match="unknown weathers \\['snow'\\]"):
         PedestrianPixelsConfig(weathers=("snow",))
+
+
+def _steps(speed, limit, plan_min, hard=None, blocker="pedestrian"):
+    n = len(speed)
+    hard = [0.0] * n if hard is None else hard
+    return [{"time_s": i / 15.0, "speed_m_s": speed[i], "expert_obstacle_limit_m_s": limit[i], "plan_v_min": plan_min[i],
+             "expert_v_min": min(limit[i], speed[i]),
+             "expert_hard_decel_m_s2": hard[i], "expert_blocker": blocker if limit[i] < 1e9 else "",
+             "expert_reason": "path" if limit[i] < 1e9 else ""} for i in range(n)]
+
+
+def test_reaction_time_measures_the_experts_lead_and_the_plans_lag():
+    from experiments.reaction_time import episode_timing
+
+    inf = float("inf")
+    n = 75  # 5 s at 15 Hz; the last row is the step before the impact
+    # The expert wants to stop for a walker from step 45 (2 s before the impact, comfortably); the plan
+    # slows by the margin 0.4 s later (step 51) and halves the speed 1 s after the warning (step 60).
+    limit = [inf] * 30 + [8.5] * 10 + [inf] * 5 + [0.0] * 30  # an earlier, broken stretch is not the warning
+    plan = [10.0] * 51 + [8.0] * 9 + [2.0] * 15
+    t = episode_timing(_steps([10.0] * n, limit, plan), 5.0, 1.0)
+    assert t["warning"] and not t["hard"] and t["blocker"] == "pedestrian" and t["reason"] == "path"
+    assert t["lead_s"] == pytest.approx((n - 1 - 45) / 15.0)
+    assert t["responded"] and t["delay_s"] == pytest.approx(6 / 15.0)
+    assert t["halved"] and t["delay_half_s"] == pytest.approx(15 / 15.0)
+    assert t["plan_min_1s_m_s"] == 2.0 and t["expert_min_1s_m_s"] == 0.0  # step 60 is 1 s after the warning
+    # Braking beyond comfortable needed at the first warned step: hard. A plan that never slowed: no response.
+    t = episode_timing(_steps([10.0] * n, [inf] * 70 + [0.0] * 5, [9.5] * n, hard=[0.0] * 70 + [6.0] * 5), 5.0, 1.0)
+    assert t["warning"] and t["hard"] and t["lead_s"] == pytest.approx(4 / 15.0)
+    assert not t["responded"] and not t["halved"] and np.isnan(t["delay_s"])
+    # A limit above speed - margin is no warning, nor one that ends before the impact (hit from the side).
+    for limit in ([9.5] * n, [0.0] * 60 + [inf] * 15):
+        t = episode_timing(_steps([10.0] * n, limit, [2.0] * n), 5.0, 1.0)
+        assert not t["warning"] and not t["responded"] and np.isnan(t["lead_s"])
+    # The warning is looked for only within the window.
+    t = episode_timing(_steps([10.0] * n, [0.0] * n, [10.0] * n), 2.0, 1.0)
+    assert t["lead_s"] == pytest.approx(2.0, abs=1 / 15.0)
+
+
+def test_reaction_time_replays_the_run_and_leaves_out_a_replay_that_ends_otherwise(tmp_path, capsys):
+    """A made-up run says the expert-plan tracker hit a vehicle; driven again it reaches the goal, so the
+    replay is reported as different and left out. The per-episode file lets a rerun skip the replay."""
+    from experiments.reaction_time import main
+
+    run = tmp_path / "run"
+    bench = {"agent": "expert_plan", "agent_kwargs": {}, "episodes_per_task": 1, "seed": 0, "noise_period_s": 5.0,
+             "noise_enabled": True, "route_length_m": [40.0, 60.0], "tasks": ["TrainingConditions-Dynamic"]}
+    run.mkdir()
+    (run / "benchmark.json").write_text(json.dumps(bench))
+    _episode(run, "TrainingConditions-Dynamic", 0, "collision", "vehicle", [5.0] * 3, [5.0] * 3, [0.0] * 3)
+    out = tmp_path / "out"
+    assert main(["--run", str(run), "--out", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "replay ended success/none (left out)" in text
+    assert "| vehicle | 0 (1 replays differed, left out) |" in (out / "reaction_time.md").read_text()
+    kept = out / "episodes" / "TrainingConditions-Dynamic_0000.json"
+    assert json.loads(kept.read_text())["replay_matches"] is False
+    kept.write_text(kept.read_text().replace('"replay_outcome": "success/none"', '"replay_outcome": "kept/file"'))
+    assert main(["--run", str(run), "--out", str(out)]) == 0
+    assert "replay ended kept/file" in capsys.readouterr().out  # read back, not replayed
+
+
+def test_reaction_time_errors_name_the_problem(tmp_path, capsys):
+    from experiments.reaction_time import main
+
+    assert main(["--run", str(tmp_path)]) == 2
+    assert "not a benchmark output directory (no benchmark.json)" in capsys.readouterr().err
+    (tmp_path / "benchmark.json").write_text("{}")
+    assert main(["--run", str(tmp_path)]) == 2
+    assert "has no pedestrian or vehicle collisions to replay" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        main(["--run", str(tmp_path), "--classes", "static"])
+    assert "--classes takes one or more of ['pedestrian', 'vehicle'], got ['static']" in capsys.readouterr().err
