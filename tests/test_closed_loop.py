@@ -87,6 +87,22 @@ def test_profile_braking_reaches_each_planned_speed_where_the_plan_says():
     assert above.act(plan, 10.0)[2] == pytest.approx(default[2])  # below the threshold: the PI alone
 
 
+def test_urgent_slowdown_targets_the_plans_slowest_point_at_once():
+    """A plan that slows from 10 to 7 m/s only 2-3 s ahead: the default tracker holds about the speed 0.4 s
+    ahead; with urgent_slowdown_m_s below the 3 m/s drop the target is 7 m/s now (it brakes), above it
+    nothing changes."""
+    v = np.concatenate([np.full(12, 10.0), np.linspace(10.0, 7.0, 10)])
+    plan = np.stack([np.zeros(22), np.cumsum(v * TRAJECTORY_DT_S), v], 1)
+    default = TrajectoryTracker(VEHICLES["car"]).act(plan, 10.0)
+    assert default[2] == 0.0  # no brake: the plan's next 0.4 s are at 10 m/s
+    urgent = TrajectoryTracker(VEHICLES["car"], gains_for(VEHICLES["car"], {"urgent_slowdown_m_s": 2.0})).act(plan, 10.0)
+    assert urgent[2] > 0.2 and urgent[1] == 0.0
+    calm = TrajectoryTracker(VEHICLES["car"], gains_for(VEHICLES["car"], {"urgent_slowdown_m_s": 3.5})).act(plan, 10.0)
+    assert calm == pytest.approx(default)
+    with pytest.raises(ValueError, match="urgent_slowdown_m_s must be > 0"):
+        gains_for(VEHICLES["car"], {"urgent_slowdown_m_s": 0.0})
+
+
 def test_tracker_overrides_are_checked_by_name_and_value():
     with pytest.raises(ValueError, match="unknown tracker gains \\['profile_brake'\\]"):
         gains_for(VEHICLES["car"], {"profile_brake": 1.0})

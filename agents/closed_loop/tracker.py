@@ -66,6 +66,10 @@ class TrackerGains:
         planned speed, ``(v^2 - v_i^2) / (2 s_i)`` over the distance ``s_i`` to it, needs more
         deceleration than this, the tracker brakes at least that hard (inf: off; only the plan's stop
         and its speed ``speed_preview_s`` ahead are followed) [m/s^2].
+    urgent_slowdown_m_s: act at once on a plan that slows: where its slowest point is more than this
+        below the current speed, that point's speed is the target now, not where the plan reaches it
+        (inf: off). A learned plan that sees a walker step out hedges: its slowest point drops to
+        about 7.6 m/s at 10 m/s where the expert's stops (``experiments.reaction_time``) [m/s].
     """
 
     lookahead_min_m: float = 3.0
@@ -82,10 +86,13 @@ class TrackerGains:
     stop_speed_m_s: float = 0.3
     plan_origin_m: float = 0.0
     profile_decel_min_m_s2: float = math.inf
+    urgent_slowdown_m_s: float = math.inf
 
     def __post_init__(self) -> None:
         if not self.profile_decel_min_m_s2 >= 0:
             raise ValueError(f"profile_decel_min_m_s2 must be >= 0 (inf: off), got {self.profile_decel_min_m_s2}")
+        if not self.urgent_slowdown_m_s > 0:
+            raise ValueError(f"urgent_slowdown_m_s must be > 0 (inf: off), got {self.urgent_slowdown_m_s}")
 
 
 #: Gains per vehicle name (geometry and actuator limits come from the vehicle spec). The car uses the
@@ -216,6 +223,10 @@ class TrajectoryTracker:
     def act(self, trajectory: np.ndarray, speed: float, yaw_rate: float = 0.0) -> np.ndarray:
         trajectory = np.asarray(trajectory, dtype=float)
         target = self.target_speed(trajectory, speed)
+        if math.isfinite(self.gains.urgent_slowdown_m_s):
+            slowest = max(float(trajectory[:, 2].min()), 0.0)
+            if speed - slowest > self.gains.urgent_slowdown_m_s:
+                target = min(target, slowest)
         if target < self.gains.stop_speed_m_s:
             target = 0.0
         steer = self.steer(trajectory, speed, yaw_rate)
