@@ -111,3 +111,37 @@ def test_weathers_really_differ_on_real_frames(town_stats, town):
         assert table[s].warmth > table[d].warmth + 10, f"{town}: {s} is not warmer than {d}"
         assert table[s].luminance < 0.85 * table[d].luminance, f"{town}: {s} is not darker than {d}"
     assert table["rainy_day"].contrast < table["clear_day"].contrast  # grey, wet, hazy
+
+
+def test_a_mesh_triangle_behind_the_camera_leaves_no_nan_pixels():
+    """TinyRenderer does not clip at the near plane: at this pose (a motorcycle beside a Town01 kerb, found
+    in a benchmark episode) a static mesh once left 752 NaN-depth black pixels in the bottom-right corner,
+    and every weather turned them into a NaN cast warning. They count as nothing drawn now: the ground
+    caster fills them, and every weather renders the frame without a warning."""
+    import warnings
+
+    from vtg_gym.render.frame import OBJECT
+    from vtg_gym.sensors.camera import CameraConfig, CameraPose, Lighting
+    from vtg_gym.town import load_town
+    from vtg_gym.vehicles.spec import get_vehicle_spec
+    from vtg_gym.weather.effects import WeatherRenderer
+    from vtg_gym.weather.presets import get_weather
+    from vtg_gym.world.world import World
+
+    cam = CameraConfig()
+    world = World(load_town("Town01"), get_vehicle_spec("motorcycle"), cam, 240, "empty", 0.0)
+    try:
+        pose = CameraPose(np.array([204.44509076, 98.94178188, 1.33476885]),
+                          np.array([0.98494299, 0.10655095, -0.13614038]), np.array([0.13534831, 0.01466419, 0.99068956]))
+        frame = world.render_frame(world.camera, world.ground, pose, Lighting())
+        corner = (slice(62, 88), slice(176, 200))  # inside the old blob
+        assert np.isfinite(frame.depth_m).all()
+        assert (frame.surface[corner] < OBJECT).all()  # the ground, cast where nothing was drawn
+        assert frame.rgb[corner].sum(axis=-1).min() > 0  # no black blob
+        for name in WEATHERS:
+            with warnings.catch_warnings():
+                warnings.simplefilter("error", RuntimeWarning)
+                img = WeatherRenderer(get_weather(name), cam.height, cam.width, cam.fov_deg, seed=0).apply(frame, pose)
+            assert img.dtype == np.uint8 and img.shape == (cam.height, cam.width, 3)
+    finally:
+        world.close()

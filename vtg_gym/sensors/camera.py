@@ -96,5 +96,9 @@ class Camera:
             physicsClientId=self.client)
         rgb = np.asarray(rgba, dtype=np.uint8).reshape(c.height, c.width, 4)[:, :, :3]
         d = np.asarray(depth, dtype=np.float32).reshape(c.height, c.width)
+        # TinyRenderer does not clip triangles at the near plane: a large static mesh triangle that
+        # reaches behind the camera (a kerb beside a motorcycle) can leave NaN depth and black pixels.
+        # Those pixels count as nothing drawn; the ground caster or the sky then fills them.
+        d[~np.isfinite(d)] = 1.0
         depth_m = c.far_m * c.near_m / (c.far_m - (c.far_m - c.near_m) * d)
         return np.ascontiguousarray(rgb), depth_m
