@@ -29,6 +29,7 @@ from __future__ import annotations
 import json
 import math
 import sys
+from collections import Counter
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -136,6 +137,7 @@ def summarize(records: list[dict]) -> dict[str, dict]:
             "plan_min_1s_m_s": _median([r["plan_min_1s_m_s"] for r in w]),
             "expert_min_1s_m_s": _median([r["expert_min_1s_m_s"] for r in w]),
             "impact_speed_m_s": _median([r["impact_speed_m_s"] for r in rs]),
+            "reasons": dict(sorted(Counter(r["reason"] or "none" for r in w).items())),
         }
     return out
 
@@ -150,10 +152,12 @@ def render(summary: dict[str, dict], cfg: dict) -> str:
              "`lead`: how long before (median); `hard`: it needed braking beyond comfortable at once; "
              "`plan slowed`: the agent's plan slowed by the margin after the warning, `halved`: to under half the "
              "speed; `delay`: their median lag after the warning; `slowest planned`: the slowest point of the "
-             "agent's and of the expert's plans within the warning's first second (median).", "",
+             "agent's and of the expert's plans within the warning's first second (median); `why`: what set the "
+             "expert's limit at the warning (path: in its path, sweep: crossing its swept path, yield, gate: "
+             "a junction).", "",
              "| class | collisions | warned | lead [s] | hard | plan slowed | delay [s] | plan halved | delay [s] "
-             "| slowest planned, agent / expert [m/s] | speed at warning / impact [m/s] |",
-             "|---|---|---|---|---|---|---|---|---|---|---|"]
+             "| slowest planned, agent / expert [m/s] | speed at warning / impact [m/s] | why |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for cls, s in summary.items():
         w = s["warned"]
         extra = f" ({s['replay_mismatches']} replays differed, left out)" if s["replay_mismatches"] else ""
@@ -161,7 +165,8 @@ def render(summary: dict[str, dict], cfg: dict) -> str:
                      f"{_pct(s['hard'], w)} | {_pct(s['responded'], w)} | {s['delay_s']:.2f} | "
                      f"{_pct(s['halved'], w)} | {s['delay_half_s']:.2f} | "
                      f"{s['plan_min_1s_m_s']:.1f} / {s['expert_min_1s_m_s']:.1f} | "
-                     f"{s['speed_at_warning_m_s']:.1f} / {s['impact_speed_m_s']:.1f} |")
+                     f"{s['speed_at_warning_m_s']:.1f} / {s['impact_speed_m_s']:.1f} | "
+                     + ", ".join(f"{k} {n}" for k, n in s["reasons"].items()) + " |")
     return "\n".join(lines) + "\n"
 
 

@@ -111,6 +111,25 @@ def test_reaction_time_measures_the_experts_lead_and_the_plans_lag():
     assert t["lead_s"] == pytest.approx(2.0, abs=1 / 15.0)
 
 
+def test_reaction_time_summary_counts_per_class_and_names_the_experts_reasons():
+    from experiments.reaction_time import episode_timing, render, summarize
+
+    inf, n = float("inf"), 30
+    warned = episode_timing(_steps([10.0] * n, [inf] * 15 + [0.0] * 15, [9.8] * 20 + [3.0] * 10), 5.0, 1.0)
+    unwarned = episode_timing(_steps([10.0] * n, [inf] * n, [9.8] * n), 5.0, 1.0)
+    recs = [{"collision": "pedestrian", "replay_matches": True, **warned},
+            {"collision": "pedestrian", "replay_matches": True, **warned, "reason": "sweep"},
+            {"collision": "pedestrian", "replay_matches": True, **unwarned},
+            {"collision": "pedestrian", "replay_matches": False, **warned}]
+    s = summarize(recs)["pedestrian"]
+    assert (s["collisions"], s["replay_mismatches"], s["warned"], s["responded"], s["halved"]) == (3, 1, 2, 2, 2)
+    assert s["reasons"] == {"path": 1, "sweep": 1} and s["delay_s"] == pytest.approx(5 / 15.0)
+    assert s["plan_min_1s_m_s"] == 3.0 and s["expert_min_1s_m_s"] == 0.0
+    row = [line for line in render({"pedestrian": s}, {"run": "r", "window": 5.0, "margin": 1.0}).splitlines()
+           if line.startswith("| pedestrian")][0]
+    assert row.startswith("| pedestrian | 3 (1 replays differed, left out) | 2 (67%) |") and row.endswith("| path 1, sweep 1 |")
+
+
 def test_reaction_time_replays_the_run_and_leaves_out_a_replay_that_ends_otherwise(tmp_path, capsys):
     """A made-up run says the expert-plan tracker hit a vehicle; driven again it reaches the goal, so the
     replay is reported as different and left out. The per-episode file lets a rerun skip the replay."""
