@@ -175,10 +175,7 @@ def replay_collision(ep: dict, bench_doc: dict, window_s: float, margin_m_s: flo
     from experiments.replay_episode import ReplayConfig, replay
     from vtg_gym.benchmark.runner import BenchmarkConfig
 
-    fields = {k: bench_doc[k] for k in ("agent", "agent_kwargs", "episodes_per_task", "seed", "noise_period_s",
-                                         "noise_enabled") if k in bench_doc}
-    route = bench_doc.get("route_length_m")
-    bench = BenchmarkConfig(**fields, route_length_m=tuple(route) if route else None)
+    bench = BenchmarkConfig.from_json(bench_doc)
     cfg = ReplayConfig(task=ep["task"], index=int(ep["index"]), agent=bench.agent,
                        episodes_per_task=bench.episodes_per_task, seed=bench.seed)
     info, rows = replay(cfg, echo=lambda *_: None, bench=bench)

@@ -20,7 +20,7 @@ import json
 import os
 import sys
 import time
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
@@ -71,6 +71,17 @@ class BenchmarkConfig:
         d["tasks"] = list(self.tasks)
         d["route_length_m"] = list(self.route_length_m) if self.route_length_m else None
         return d
+
+    @classmethod
+    def from_json(cls, doc: dict) -> "BenchmarkConfig":
+        """The options a run wrote with ``to_json`` (``OUT/benchmark.json``); missing ones take their defaults."""
+        known = {f.name for f in fields(cls)}
+        d = {k: v for k, v in doc.items() if k in known}
+        if "tasks" in d:
+            d["tasks"] = tuple(d["tasks"])
+        if d.get("route_length_m"):
+            d["route_length_m"] = tuple(d["route_length_m"])
+        return cls(**d)
 
     def identity(self) -> dict:
         """What must match for a rerun to reuse finished episodes (the task list may grow)."""
