@@ -51,6 +51,9 @@ class StopResponseConfig:
     """A plan stops when its speed 3 s ahead is below this [m/s]."""
     go_speed: float = 5.0
     """The expert drives on when its plan's speed 3 s ahead is above this [m/s] (for false stops)."""
+    plan_stop_speed: float = 0.0
+    """The model's plan counts as a stop when its speed 3 s ahead is below this (0: --stop-speed); a
+    higher one asks how often a hedged plan is a stop (the tracker's ``commit_stop_end_speed_m_s``) [m/s]."""
     out: str = ""
     """Directory for stop_response.md and .json ('' = print only)."""
     threads: int = 1
@@ -61,6 +64,8 @@ class StopResponseConfig:
             raise ValueError(f"need 0 < --stop-speed < --go-speed, got {self.stop_speed} and {self.go_speed}")
         if self.moving_speed <= 0:
             raise ValueError(f"--moving-speed must be positive, got {self.moving_speed}")
+        if self.plan_stop_speed < 0:
+            raise ValueError(f"--plan-stop-speed must be >= 0 (0: --stop-speed), got {self.plan_stop_speed}")
 
 
 class StraightHistory(torch.nn.Module):
@@ -102,7 +107,7 @@ def response(pred_v: np.ndarray, true_v: np.ndarray, speed: np.ndarray, episode:
     speed 3 s ahead [m/s]; ``speed``: its current speed; ``dt_s``: seconds per step)."""
     moving = speed > cfg.moving_speed
     expert_stop = stop_samples(speed, true_v, cfg.moving_speed, cfg.stop_speed)
-    model_stop = pred_v < cfg.stop_speed
+    model_stop = pred_v < (cfg.plan_stop_speed or cfg.stop_speed)
     drives_on = moving & (true_v > cfg.go_speed)
     lags, missed = [], 0
     events = stop_events(episode, step, expert_stop, gap)
@@ -128,7 +133,8 @@ def render(doc: dict) -> str:
     lines = ["# Does the model plan the expert's stops? (open loop)", "",
              f"Model `{cfg['checkpoint'] or 'agents/checkpoints/vtgnet.pt'}` on {doc['episodes']} episodes "
              f"(`--split {cfg['split']}`), {doc['samples']} samples. A sample is moving above "
-             f"{cfg['moving_speed']:g} m/s; a plan stops when its speed 3 s ahead is below {cfg['stop_speed']:g} m/s; "
+             f"{cfg['moving_speed']:g} m/s; the expert's plan stops when its speed 3 s ahead is below {cfg['stop_speed']:g} m/s, "
+             f"the model's when below {cfg.get('plan_stop_speed') or cfg['stop_speed']:g} m/s; "
              f"the expert drives on above {cfg['go_speed']:g} m/s.", "",
              "| | " + " | ".join(rows) + " |", "|---|" + "---|" * len(rows)]
 

@@ -103,6 +103,36 @@ def test_urgent_slowdown_targets_the_plans_slowest_point_at_once():
         gains_for(VEHICLES["car"], {"urgent_slowdown_m_s": 0.0})
 
 
+def test_commit_stop_brakes_a_hedged_stop_at_its_deceleration():
+    """A plan holding 10 m/s for 2 s and then slowing to 1.6 m/s (a hedged stop: the expert's would end at
+    rest): the default tracker does not brake (its next 0.4 s are at 10 m/s); with commit_stop_end_speed_m_s
+    above the plan's last speed it brakes at commit_stop_decel_m_s2 at least, below it nothing changes;
+    at walking pace (below pull_away_speed_m_s) the tracker is left to the plan."""
+    v = np.concatenate([np.full(14, 10.0), np.linspace(10.0, 1.6, 8)])
+    plan = np.stack([np.zeros(22), np.cumsum(v * TRAJECTORY_DT_S), v], 1)
+    car = VEHICLES["car"]
+    default = TrajectoryTracker(car).act(plan, 10.0)
+    assert default[2] == 0.0
+    commit = TrajectoryTracker(car, gains_for(car, {"commit_stop_end_speed_m_s": 2.0}))
+    assert commit.gains.commits_stop(plan, 10.0) and not commit.gains.commits_stop(plan, 1.5)
+    braked = commit.act(plan, 10.0)
+    assert braked[1] == 0.0
+    decel = car.coast_decel_m_s2 + braked[2] * car.max_brake_m_s2  # the brake's deceleration [m/s^2]
+    assert decel == pytest.approx(commit.gains.commit_stop_decel_m_s2, abs=0.2)
+    harder = TrajectoryTracker(car, gains_for(car, {"commit_stop_end_speed_m_s": 2.0, "commit_stop_decel_m_s2": 6.0}))
+    assert harder.act(plan, 10.0)[2] > braked[2]
+    calm = TrajectoryTracker(car, gains_for(car, {"commit_stop_end_speed_m_s": 1.0})).act(plan, 10.0)
+    assert calm == pytest.approx(default)
+    slow = plan.copy()
+    slow[:, 2] = np.minimum(slow[:, 2], 1.5)
+    fresh = TrajectoryTracker(car, commit.gains)  # the PI's integral starts at zero, as the default's
+    assert fresh.act(slow, 1.5) == pytest.approx(TrajectoryTracker(car).act(slow, 1.5))
+    for bad in ({"commit_stop_end_speed_m_s": -1.0}, {"commit_stop_end_speed_m_s": float("inf")},
+                {"commit_stop_decel_m_s2": 0.0}):
+        with pytest.raises(ValueError, match=next(iter(bad))):
+            gains_for(car, bad)
+
+
 def test_tracker_overrides_are_checked_by_name_and_value():
     with pytest.raises(ValueError, match="unknown tracker gains \\['profile_brake'\\]"):
         gains_for(VEHICLES["car"], {"profile_brake": 1.0})

@@ -35,6 +35,14 @@ def test_events_recall_lag_and_false_stops():
     assert never["missed_events"] == 1 and never["recall"] == 0.0 and np.isnan(never["median_lag_s"])
     with pytest.raises(ValueError, match="stop-speed"):
         StopResponseConfig(data=("x",), stop_speed=6.0)
+    hedged = pred_v.copy()
+    hedged[6:8] = 2.0                                # the model's plan ends at 2 m/s two samples earlier
+    assert response(hedged, true_v, speed, episode, step, 1 / 15, 2, cfg)["recall"] == pytest.approx(2 / 5)
+    loose = StopResponseConfig(data=("x",), plan_stop_speed=2.5)  # a plan ending below 2.5 m/s counts
+    r = response(hedged, true_v, speed, episode, step, 1 / 15, 2, loose)
+    assert r["recall"] == pytest.approx(4 / 5) and r["median_lag_s"] == pytest.approx(2 / 15)
+    with pytest.raises(ValueError, match="plan-stop-speed"):
+        StopResponseConfig(data=("x",), plan_stop_speed=-1.0)
 
 
 def test_cli_on_a_dataset(tmp_path):

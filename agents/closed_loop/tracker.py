@@ -18,6 +18,8 @@ braking) from its spec and its gains from ``TRACKER_GAINS``.
   a speed, and a speed loop alone lags behind a sudden stop (a pedestrian stepping out).
 * Slowing (``profile_decel_min_m_s2``, off unless set): the same for every slower point of the plan,
   ``(v^2 - v_i^2) / (2 s_i)``, to be at the plan's speed where the plan says, not only its stops.
+* Committing (``commit_stop_end_speed_m_s``, off unless set): a plan that ends nearly at rest is driven
+  as a stop, braking at ``commit_stop_decel_m_s2`` at least (a learned plan hedges its stops).
 
 A trajectory is 22 points (x right [m], y forward [m], v [m/s]) in the body frame at the current step,
 ``TRAJECTORY_DT_S`` apart (2 control steps at 15 Hz), as VTGNet predicts them. Its origin is the
@@ -70,6 +72,13 @@ class TrackerGains:
         below the current speed, that point's speed is the target now, not where the plan reaches it
         (inf: off). A learned plan that sees a walker step out hedges: its slowest point drops to
         about 7.6 m/s at 10 m/s where the expert's stops (``experiments.reaction_time``) [m/s].
+    commit_stop_end_speed_m_s: treat a hedged stop as a stop: where the plan's last point (3 s ahead) is
+        slower than this while the vehicle moves faster than ``pull_away_speed_m_s``, the tracker brakes
+        towards a standstill at ``commit_stop_decel_m_s2`` at least (0: off). Followed as
+        planned, a plan that ends at 2 m/s brakes gently; offline, the released VTGNet's plan ends
+        below 2 m/s in 49.8% of the moving samples where the expert's stops, and in 2.9% of those where
+        it drives on (``experiments.stop_response --plan-stop-speed 2``) [m/s].
+    commit_stop_decel_m_s2: the least deceleration of such a committed stop [m/s^2].
     """
 
     lookahead_min_m: float = 3.0
@@ -87,12 +96,23 @@ class TrackerGains:
     plan_origin_m: float = 0.0
     profile_decel_min_m_s2: float = math.inf
     urgent_slowdown_m_s: float = math.inf
+    commit_stop_end_speed_m_s: float = 0.0
+    commit_stop_decel_m_s2: float = 4.0
 
     def __post_init__(self) -> None:
         if not self.profile_decel_min_m_s2 >= 0:
             raise ValueError(f"profile_decel_min_m_s2 must be >= 0 (inf: off), got {self.profile_decel_min_m_s2}")
         if not self.urgent_slowdown_m_s > 0:
             raise ValueError(f"urgent_slowdown_m_s must be > 0 (inf: off), got {self.urgent_slowdown_m_s}")
+        if not 0 <= self.commit_stop_end_speed_m_s < math.inf:
+            raise ValueError(f"commit_stop_end_speed_m_s must be >= 0 and finite (0: off), got {self.commit_stop_end_speed_m_s}")
+        if not 0 < self.commit_stop_decel_m_s2 < math.inf:
+            raise ValueError(f"commit_stop_decel_m_s2 must be > 0 and finite, got {self.commit_stop_decel_m_s2}")
+
+    def commits_stop(self, trajectory: np.ndarray, speed: float) -> bool:
+        """Whether a plan ending slower than ``commit_stop_end_speed_m_s`` is driven as a stop at ``speed`` [m/s]."""
+        return bool(self.commit_stop_end_speed_m_s and speed > self.pull_away_speed_m_s
+                    and float(np.asarray(trajectory)[-1, 2]) < self.commit_stop_end_speed_m_s)
 
 
 #: Gains per vehicle name (geometry and actuator limits come from the vehicle spec). The car uses the
@@ -227,11 +247,16 @@ class TrajectoryTracker:
             slowest = max(float(trajectory[:, 2].min()), 0.0)
             if speed - slowest > self.gains.urgent_slowdown_m_s:
                 target = min(target, slowest)
+        committed = self.gains.commits_stop(trajectory, speed)
+        if committed:  # the speed a steady commit_stop_decel_m_s2 reaches speed_preview_s ahead
+            target = min(target, max(speed - self.gains.commit_stop_decel_m_s2 * self.gains.speed_preview_s, 0.0))
         if target < self.gains.stop_speed_m_s:
             target = 0.0
         steer = self.steer(trajectory, speed, yaw_rate)
         stop = self.stop_distance(trajectory) + self.gains.plan_origin_m  # from this vehicle's origin
         min_decel = speed * speed / (2.0 * max(stop, 0.05)) if math.isfinite(stop) and speed > 0.0 else 0.0
+        if committed:
+            min_decel = max(min_decel, self.gains.commit_stop_decel_m_s2)
         if math.isfinite(self.gains.profile_decel_min_m_s2):
             profile = self.profile_decel(trajectory, speed)
             if profile > self.gains.profile_decel_min_m_s2:
