@@ -224,6 +224,44 @@ def test_trajectory_agent_drives_where_its_plan_says(checkpoints, side, sign):
         env.close()
 
 
+def test_a_speed_model_sets_the_speed_and_the_first_model_the_path(checkpoints):
+    """speed_checkpoint: the vehicle turns along the first model's arc (6 m/s) at the second model's
+    speed (3 m/s, planned straight ahead); both planners run every step and reset with the agent; the
+    traced slowest point is the speed model's."""
+    from agents.trajectory.output import TrajectoryOutput
+
+    t = TRAJECTORY_DT_S * np.arange(1, 23)
+    ang = 6.0 * t / 25.0
+    arc = np.stack([-25.0 * (1 - np.cos(ang)), 25.0 * np.sin(ang), np.full_like(t, 6.0)], axis=1)
+    slow = np.stack([np.zeros_like(t), 3.0 * t, np.full_like(t, 3.0)], axis=1)
+    drv = make_agent("vtgnet", checkpoint=checkpoints["vtgnet"], speed_checkpoint=checkpoints["vtgnet"])
+    calls = {"path": 0, "speed": 0, "resets": 0}
+
+    def planner(plan, key):
+        def step(*a):
+            calls[key] += 1
+            return TrajectoryOutput(torch.tensor(plan[None], dtype=torch.float32), None, None)
+        return step
+
+    drv.planner.step, drv.speed_planner.step = planner(arc, "path"), planner(slow, "speed")
+    drv.speed_planner.reset = lambda: calls.__setitem__("resets", calls["resets"] + 1)
+    env = gym.make("vtg_gym/Drive-v0", camera={"height": 16, "width": 24}, off_route_m=0.0)
+    try:
+        obs, info = env.reset(seed=0)
+        drv.reset(env)
+        yaw0 = float(obs["odometry"][2])
+        for _ in range(75):  # 5 s
+            obs, _, term, trunc, info = env.step(drv.act(obs, info))
+            assert not (term or trunc), info.get("outcome")
+        turned = math.remainder(float(obs["odometry"][2]) - yaw0, 2 * math.pi)
+        assert 2.5 < info["speed"] < 3.5 and turned > 0.15, (info["speed"], turned)
+        assert calls == {"path": 75, "speed": 75, "resets": 1}
+        assert drv.signals()["plan_min_speed_m_s"] == pytest.approx(3.0)
+        np.testing.assert_allclose(drv.last_plan, arc, atol=1e-5)  # the path traced and drawn: the first model's
+    finally:
+        env.close()
+
+
 def test_cautious_speed_lowers_the_plan_by_its_predicted_sigma(checkpoints):
     """cautious_sigmas=k: the tracker gets max(v - k sigma_v, 0), the path unchanged; a plan without
     uncertainty is an error; a negative k is refused."""
@@ -239,7 +277,7 @@ def test_cautious_speed_lowers_the_plan_by_its_predicted_sigma(checkpoints):
     drv.planner.step = lambda *a: out
     drv.reset(EpisodeDescription(vehicle=VEHICLES["car"], dt_s=1 / 15, camera=CameraConfig(), camera_enabled=True,
                                  privileged_info=False, observation_space=None, action_space=None))
-    drv.tracker.act = lambda traj, speed, yaw_rate: tracked.append(traj) or np.zeros(3, np.float32)
+    drv.tracker.act = lambda traj, speed, yaw_rate, speed_plan: tracked.append(speed_plan) or np.zeros(3, np.float32)
     obs = {"image": np.zeros((88, 200, 3), np.uint8), "speed": np.array([8.0]), "command": 2,
            "odometry": np.zeros(3)}
     drv.act(obs, {})

@@ -55,6 +55,11 @@ class TrajectoryAgent:
         deviations before they are tracked, ``max(v - k sigma_v, 0)``: where the model is unsure whether
         to stop (a plan that averages following and stopping) it slows more (0: off; models without
         uncertainty: an error).
+    speed_checkpoint: a second trajectory model whose plan sets the speed: the tracker steers along
+        this model's plan and follows the speeds and stops of the second's ('' = none: one model
+        does both). Both plan at every step, each from its own frames and the same motion history
+        (two CNN passes a step). ``cautious_sigmas`` and ``safe_stop_sigma_m`` then read the speed
+        model's uncertainty; ``last_plan`` and the video stay this model's path.
     tracker: overrides of the tracker's gains for every vehicle (``TrackerGains`` field -> value, e.g.
         ``{"profile_decel_min_m_s2": 1.0}``) on top of ``TRACKER_GAINS``; an unknown name is an error.
     """
@@ -64,7 +69,8 @@ class TrajectoryAgent:
 
     def __init__(self, checkpoint: str = "", threads: int = 1, safe_stop_sigma_m: float = 0.0,
                  release: str = "vtgnet", straight_history: bool = False, current_frame_only: bool = False,
-                 fused: bool | None = None, tracker: dict[str, float] | None = None, cautious_sigmas: float = 0.0):
+                 fused: bool | None = None, tracker: dict[str, float] | None = None, cautious_sigmas: float = 0.0,
+                 speed_checkpoint: str = ""):
         if safe_stop_sigma_m < 0:
             raise ValueError(f"safe_stop_sigma_m must be >= 0 (0: off), got {safe_stop_sigma_m}")
         self.safe_stop_sigma_m = float(safe_stop_sigma_m)
@@ -76,18 +82,13 @@ class TrajectoryAgent:
         gains_for(CAR, self.tracker_overrides)  # a bad name fails here, not at the first reset
         torch.set_num_threads(int(threads))
         checkpoint = checkpoint or str(released(release))
-        self.model, doc = load_model(checkpoint)
-        self.model_name = doc["model"]["name"]
-        task = get_model(self.model_name).task
-        if task not in ("trajectory", "frame"):
-            raise ValueError(f"{checkpoint} holds {self.model_name!r}, not a trajectory model (use --agent cilrs)")
-        if fused is None:
-            fused = can_fuse(self.model)
-        elif fused and not can_fuse(self.model):
-            raise ValueError(f"fused=True needs the full VTGNet (variant M0); {checkpoint} holds "
-                             f"{self.model_name!r}: pass fused=false or leave it unset")
-        self.fused = bool(fused)
-        self.planner = planner_for(self.model, task, straight_history, current_frame_only, self.fused)
+        self.model, self.model_name, self.planner, self.fused = _load_planner(
+            checkpoint, straight_history, current_frame_only, fused)
+        self.speed_planner = None
+        self.speed_model_name = None
+        if speed_checkpoint:
+            _, self.speed_model_name, self.speed_planner, _ = _load_planner(
+                speed_checkpoint, straight_history, current_frame_only, fused)
         self.tracker: TrajectoryTracker | None = None
         self.last_plan: np.ndarray | None = None
         self.last_plan_sigma_m: np.ndarray | None = None
@@ -96,6 +97,7 @@ class TrajectoryAgent:
         self.last_lateral_sigma_m: float | None = None
         self.plan_jump = PlanJump()
         self.last_plan_jump_m: float | None = None
+        self.last_speed_plan: np.ndarray | None = None
         self.last_action: np.ndarray | None = None
 
     def reset(self, episode: EpisodeDescription | Any) -> None:
@@ -105,6 +107,8 @@ class TrajectoryAgent:
         self.tracker = TrajectoryTracker(desc.vehicle, gains_for(desc.vehicle, self.tracker_overrides), dt_s=desc.dt_s)
         self.yaw_rate = YawRate(desc.dt_s)
         self.planner.reset()
+        if self.speed_planner is not None:
+            self.speed_planner.reset()
         self.plan_jump.reset()
 
     def act(self, obs: dict[str, Any], info: dict[str, Any]) -> np.ndarray:
@@ -123,19 +127,25 @@ class TrajectoryAgent:
             self.last_uncertainty = float(sigma.mean())
             self.last_lateral_sigma_m = float(sigma[:NEAR_POINTS, 0].mean())
         self.last_plan_jump_m = self.plan_jump.update(plan[:, :2], x, y, yaw)
+        speed_out, speed_name = out, self.model_name
+        if self.speed_planner is not None:
+            speed_out = self.speed_planner.step(obs["image"], x, y, yaw, speed, int(obs["command"]))
+            speed_name = self.speed_model_name
+        self.last_speed_plan = speed_out.trajectory[0].double().numpy()  # as the network gave it
+        speed_plan = self.last_speed_plan.copy()
         if self.cautious_sigmas:
-            if out.log_var is None:
-                raise ValueError(f"cautious_sigmas needs a model that predicts its uncertainty; {self.model_name!r} does not")
-            plan = plan.copy()
-            sigma_v = torch.exp(0.5 * out.log_var[0, :, 2]).double().numpy()
-            plan[:, 2] = np.maximum(plan[:, 2] - self.cautious_sigmas * sigma_v, 0.0)
-        self.safe_stopping = bool(self.safe_stop_sigma_m and self.last_uncertainty is not None
-                                  and self.last_uncertainty > self.safe_stop_sigma_m)
+            if speed_out.log_var is None:
+                raise ValueError(f"cautious_sigmas needs a model that predicts its uncertainty; {speed_name!r} does not")
+            sigma_v = torch.exp(0.5 * speed_out.log_var[0, :, 2]).double().numpy()
+            speed_plan[:, 2] = np.maximum(speed_plan[:, 2] - self.cautious_sigmas * sigma_v, 0.0)
+        uncertainty = self.last_uncertainty if speed_out is out else (
+            None if speed_out.log_var is None else float(torch.exp(0.5 * speed_out.log_var[0, :, :2]).mean()))
+        self.safe_stopping = bool(self.safe_stop_sigma_m and uncertainty is not None
+                                  and uncertainty > self.safe_stop_sigma_m)
         if self.safe_stopping:  # the plan's path, at speeds that brake to a stop along it
-            plan = plan.copy()
-            t = TRAJECTORY_DT_S * np.arange(1, len(plan) + 1)
-            plan[:, 2] = np.maximum(speed - self.SAFE_STOP_DECEL_M_S2 * t, 0.0)
-        self.last_action = self.tracker.act(plan, speed, self.yaw_rate.update(yaw))
+            t = TRAJECTORY_DT_S * np.arange(1, len(speed_plan) + 1)
+            speed_plan[:, 2] = np.maximum(speed - self.SAFE_STOP_DECEL_M_S2 * t, 0.0)
+        self.last_action = self.tracker.act(plan, speed, self.yaw_rate.update(yaw), speed_plan=speed_plan)
         return self.last_action
 
     def signals(self) -> dict[str, float | None]:
@@ -143,13 +153,29 @@ class TrajectoryAgent:
         x and y over all 22 points; ``sigma_lat_m``: of x over the first 1.5 s), how far the plan moved
         since the last step (``plan_jump_m``, ``agents.closed_loop.plan_signals``) and whether it
         safe-stops), and what the plan asks of the speed: its slowest point (``plan_min_speed_m_s``, the
-        plan as the network gave it) and the brake the tracker applies (``brake``, 0..1), so a collision
+        plan as the network gave it; the speed model's with ``speed_checkpoint``) and the brake the tracker applies (``brake``, 0..1), so a collision
         can be told apart into "the plan never slowed" and "it slowed, the vehicle did not in time"."""
-        plan, action = self.last_plan, self.last_action
+        plan, action = self.last_speed_plan, self.last_action
         return {"sigma_m": self.last_uncertainty, "sigma_lat_m": self.last_lateral_sigma_m,
                 "plan_jump_m": self.last_plan_jump_m, "safe_stop": float(self.safe_stopping),
                 "plan_min_speed_m_s": None if plan is None else float(plan[:, 2].min()),
                 "brake": None if action is None else float(action[2])}
+
+
+def _load_planner(checkpoint: str, straight_history: bool, current_frame_only: bool, fused: bool | None):
+    """(model, its registry name, its driving-time planner, whether fused) of trajectory checkpoint
+    ``checkpoint``; ``fused`` None: fused where the model is the full VTGNet."""
+    model, doc = load_model(checkpoint)
+    name = doc["model"]["name"]
+    task = get_model(name).task
+    if task not in ("trajectory", "frame"):
+        raise ValueError(f"{checkpoint} holds {name!r}, not a trajectory model (use --agent cilrs)")
+    if fused is None:
+        fused = can_fuse(model)
+    elif fused and not can_fuse(model):
+        raise ValueError(f"fused=True needs the full VTGNet (variant M0); {checkpoint} holds "
+                         f"{name!r}: pass fused=false or leave it unset")
+    return model, name, planner_for(model, task, straight_history, current_frame_only, bool(fused)), bool(fused)
 
 
 class ControlAgent:

@@ -240,8 +240,13 @@ class TrajectoryTracker:
             return 0.0
         return float(np.max((speed * speed - v[slower] ** 2) / (2.0 * np.maximum(s[slower], 0.05))))
 
-    def act(self, trajectory: np.ndarray, speed: float, yaw_rate: float = 0.0) -> np.ndarray:
-        trajectory = np.asarray(trajectory, dtype=float)
+    def act(self, trajectory: np.ndarray, speed: float, yaw_rate: float = 0.0,
+            speed_plan: np.ndarray | None = None) -> np.ndarray:
+        """Steer along ``trajectory``; control the speed along ``speed_plan`` (another plan of the same
+        kind whose speeds and stop are followed: a second model's, ``TrajectoryAgent(speed_checkpoint=...)``),
+        or along ``trajectory`` itself when None."""
+        steer = self.steer(np.asarray(trajectory, dtype=float), speed, yaw_rate)
+        trajectory = np.asarray(trajectory if speed_plan is None else speed_plan, dtype=float)
         target = self.target_speed(trajectory, speed)
         if math.isfinite(self.gains.urgent_slowdown_m_s):
             slowest = max(float(trajectory[:, 2].min()), 0.0)
@@ -252,7 +257,6 @@ class TrajectoryTracker:
             target = min(target, max(speed - self.gains.commit_stop_decel_m_s2 * self.gains.speed_preview_s, 0.0))
         if target < self.gains.stop_speed_m_s:
             target = 0.0
-        steer = self.steer(trajectory, speed, yaw_rate)
         stop = self.stop_distance(trajectory) + self.gains.plan_origin_m  # from this vehicle's origin
         min_decel = speed * speed / (2.0 * max(stop, 0.05)) if math.isfinite(stop) and speed > 0.0 else 0.0
         if committed:
