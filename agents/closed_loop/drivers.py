@@ -153,8 +153,9 @@ class TrajectoryAgent:
         x and y over all 22 points; ``sigma_lat_m``: of x over the first 1.5 s), how far the plan moved
         since the last step (``plan_jump_m``, ``agents.closed_loop.plan_signals``) and whether it
         safe-stops), and what the plan asks of the speed: its slowest point (``plan_min_speed_m_s``, the
-        plan as the network gave it; the speed model's with ``speed_checkpoint``) and the brake the tracker applies (``brake``, 0..1), so a collision
-        can be told apart into "the plan never slowed" and "it slowed, the vehicle did not in time"."""
+        plan as the network gave it; the speed model's with ``speed_checkpoint``) and the brake the
+        tracker applies (``brake``, 0..1), so a collision can be told apart into "the plan never
+        slowed" and "it slowed, the vehicle did not in time"."""
         plan, action = self.last_speed_plan, self.last_action
         return {"sigma_m": self.last_uncertainty, "sigma_lat_m": self.last_lateral_sigma_m,
                 "plan_jump_m": self.last_plan_jump_m, "safe_stop": float(self.safe_stopping),
