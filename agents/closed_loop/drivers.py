@@ -25,6 +25,7 @@ from agents.closed_loop.plan_signals import NEAR_POINTS, PlanJump
 from agents.closed_loop.tracker import TRAJECTORY_DT_S, TrajectoryTracker, YawRate, gains_for
 from agents.data.frames import to_model_frames
 from agents.driving.fused_vtgnet import can_fuse
+from agents.driving.mc_dropout import McDropoutPlanner
 from agents.driving.planner import planner_for
 from agents.registry import get as get_model
 from agents.release import released
@@ -60,6 +61,10 @@ class TrajectoryAgent:
         does both). Both plan at every step, each from its own frames and the same motion history
         (two CNN passes a step). ``cautious_sigmas`` and ``safe_stop_sigma_m`` then read the speed
         model's uncertainty; ``last_plan`` and the video stay this model's path.
+    mc_dropout_samples: when >= 2, also draw this many plans with the frame encoders' feature dropout on
+        at every step (``agents.driving.mc_dropout``: Monte Carlo dropout, the model's own uncertainty
+        rather than the data's) and trace their spread as the signal ``mc_spread_m`` [m]; the plan
+        driven is the usual one (dropout off), unfused (0: off). Windowed models only.
     tracker: overrides of the tracker's gains for every vehicle (``TrackerGains`` field -> value, e.g.
         ``{"profile_decel_min_m_s2": 1.0}``) on top of ``TRACKER_GAINS``; an unknown name is an error.
     """
@@ -70,7 +75,7 @@ class TrajectoryAgent:
     def __init__(self, checkpoint: str = "", threads: int = 1, safe_stop_sigma_m: float = 0.0,
                  release: str = "vtgnet", straight_history: bool = False, current_frame_only: bool = False,
                  fused: bool | None = None, tracker: dict[str, float] | None = None, cautious_sigmas: float = 0.0,
-                 speed_checkpoint: str = ""):
+                 speed_checkpoint: str = "", mc_dropout_samples: int = 0):
         if safe_stop_sigma_m < 0:
             raise ValueError(f"safe_stop_sigma_m must be >= 0 (0: off), got {safe_stop_sigma_m}")
         self.safe_stop_sigma_m = float(safe_stop_sigma_m)
@@ -82,8 +87,19 @@ class TrajectoryAgent:
         gains_for(CAR, self.tracker_overrides)  # a bad name fails here, not at the first reset
         torch.set_num_threads(int(threads))
         checkpoint = checkpoint or str(released(release))
+        if mc_dropout_samples:
+            if fused:
+                raise ValueError("mc_dropout_samples plans with the unfused model (the fused copy has no dropout); "
+                                 "leave fused unset or pass fused=false")
+            fused = False
         self.model, self.model_name, self.planner, self.fused = _load_planner(
             checkpoint, straight_history, current_frame_only, fused)
+        self.mc_dropout = bool(mc_dropout_samples)
+        if self.mc_dropout:
+            if get_model(self.model_name).task != "trajectory":
+                raise ValueError(f"mc_dropout_samples needs a windowed trajectory model; {checkpoint} holds "
+                                 f"{self.model_name!r}")
+            self.planner = McDropoutPlanner(self.model, int(mc_dropout_samples), 0, straight_history, current_frame_only)
         self.speed_planner = None
         self.speed_model_name = None
         if speed_checkpoint:
@@ -150,17 +166,21 @@ class TrajectoryAgent:
 
     def signals(self) -> dict[str, float | None]:
         """What the benchmark traces per step: the plan's uncertainty [m] (``sigma_m``: mean sigma of
-        x and y over all 22 points; ``sigma_lat_m``: of x over the first 1.5 s), how far the plan moved
-        since the last step (``plan_jump_m``, ``agents.closed_loop.plan_signals``) and whether it
-        safe-stops), and what the plan asks of the speed: its slowest point (``plan_min_speed_m_s``, the
-        plan as the network gave it; the speed model's with ``speed_checkpoint``) and the brake the
+        x and y over all 22 points; ``sigma_lat_m``: of x over the first 1.5 s; with
+        ``mc_dropout_samples``, ``mc_spread_m``: the spread of the dropout plans), how far the plan
+        moved since the last step (``plan_jump_m``, ``agents.closed_loop.plan_signals``) and whether
+        it safe-stops, and what the plan asks of the speed: its slowest point (``plan_min_speed_m_s``,
+        the plan as the network gave it; the speed model's with ``speed_checkpoint``) and the brake the
         tracker applies (``brake``, 0..1), so a collision can be told apart into "the plan never
         slowed" and "it slowed, the vehicle did not in time"."""
         plan, action = self.last_speed_plan, self.last_action
-        return {"sigma_m": self.last_uncertainty, "sigma_lat_m": self.last_lateral_sigma_m,
-                "plan_jump_m": self.last_plan_jump_m, "safe_stop": float(self.safe_stopping),
-                "plan_min_speed_m_s": None if plan is None else float(plan[:, 2].min()),
-                "brake": None if action is None else float(action[2])}
+        out = {"sigma_m": self.last_uncertainty, "sigma_lat_m": self.last_lateral_sigma_m,
+               "plan_jump_m": self.last_plan_jump_m, "safe_stop": float(self.safe_stopping),
+               "plan_min_speed_m_s": None if plan is None else float(plan[:, 2].min()),
+               "brake": None if action is None else float(action[2])}
+        if self.mc_dropout:
+            out["mc_spread_m"] = self.planner.last_spread_m
+        return out
 
 
 def _load_planner(checkpoint: str, straight_history: bool, current_frame_only: bool, fused: bool | None):
