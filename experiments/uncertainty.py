@@ -157,7 +157,7 @@ def sweep(eps: dict[str, dict], sigma: np.ndarray, window_s: float) -> list[dict
 #: The per-step signals of ``agents.closed_loop.TrajectoryAgent.signals`` that can warn of a failure.
 SIGNALS = {"sigma_m": "sigma, x and y, all 22 points (m)", "sigma_lat_m": "sigma, x, first 1.5 s (m)",
            "plan_jump_m": "plan jump since the last step, first 1.5 s (m)",
-           "mc_spread_m": "spread of 8 plans with dropout on, x and y, all 22 points (m)"}
+           "mc_spread_m": "spread of the plans with dropout on, x and y, all 22 points (m)"}
 
 
 def signal_sweep(eps: dict[str, dict], signal: str, window_s: float) -> list[dict]:

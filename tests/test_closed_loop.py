@@ -206,20 +206,26 @@ def test_trajectory_agent_drives_where_its_plan_says(checkpoints, side, sign):
     plan = np.stack([x_right, radius * np.sin(ang) if sign else 6.0 * t, np.full_like(t, 6.0)], axis=1)
     drv = make_agent("vtgnet", checkpoint=checkpoints["vtgnet"])
     drv.planner.step = lambda *a: TrajectoryOutput(torch.tensor(plan[None], dtype=torch.float32), None, None)
+    speed, turned = _drive_from_rest(drv, 60)  # 4 s
+    assert 4.5 < speed < 7.0
+    if sign:  # about 0.4 rad: 4 s from rest, re-planned every step from the vehicle's own heading
+        assert 0.2 < sign * turned < 1.2, turned
+    else:
+        assert abs(turned) < 0.02, turned
+
+
+def _drive_from_rest(drv, steps: int) -> tuple[float, float]:
+    """Drive ``drv`` ``steps`` control steps from rest on a default route (no off-route end): its final
+    speed [m/s] and how far it turned, left positive [rad]."""
     env = gym.make("vtg_gym/Drive-v0", camera={"height": 16, "width": 24}, off_route_m=0.0)
     try:
         obs, info = env.reset(seed=0)
         drv.reset(env)
         yaw0 = float(obs["odometry"][2])
-        for _ in range(60):  # 4 s
+        for _ in range(steps):
             obs, _, term, trunc, info = env.step(drv.act(obs, info))
             assert not (term or trunc), info.get("outcome")
-        turned = math.remainder(float(obs["odometry"][2]) - yaw0, 2 * math.pi)
-        assert 4.5 < info["speed"] < 7.0
-        if sign:  # about 0.4 rad: 4 s from rest, re-planned every step from the vehicle's own heading
-            assert 0.2 < sign * turned < 1.2, turned
-        else:
-            assert abs(turned) < 0.02, turned
+        return float(info["speed"]), math.remainder(float(obs["odometry"][2]) - yaw0, 2 * math.pi)
     finally:
         env.close()
 
@@ -245,21 +251,11 @@ def test_a_speed_model_sets_the_speed_and_the_first_model_the_path(checkpoints):
 
     drv.planner.step, drv.speed_planner.step = planner(arc, "path"), planner(slow, "speed")
     drv.speed_planner.reset = lambda: calls.__setitem__("resets", calls["resets"] + 1)
-    env = gym.make("vtg_gym/Drive-v0", camera={"height": 16, "width": 24}, off_route_m=0.0)
-    try:
-        obs, info = env.reset(seed=0)
-        drv.reset(env)
-        yaw0 = float(obs["odometry"][2])
-        for _ in range(75):  # 5 s
-            obs, _, term, trunc, info = env.step(drv.act(obs, info))
-            assert not (term or trunc), info.get("outcome")
-        turned = math.remainder(float(obs["odometry"][2]) - yaw0, 2 * math.pi)
-        assert 2.5 < info["speed"] < 3.5 and turned > 0.15, (info["speed"], turned)
-        assert calls == {"path": 75, "speed": 75, "resets": 1}
-        assert drv.signals()["plan_min_speed_m_s"] == pytest.approx(3.0)
-        np.testing.assert_allclose(drv.last_plan, arc, atol=1e-5)  # the path traced and drawn: the first model's
-    finally:
-        env.close()
+    speed, turned = _drive_from_rest(drv, 75)  # 5 s
+    assert 2.5 < speed < 3.5 and turned > 0.15, (speed, turned)
+    assert calls == {"path": 75, "speed": 75, "resets": 1}
+    assert drv.signals()["plan_min_speed_m_s"] == pytest.approx(3.0)
+    np.testing.assert_allclose(drv.last_plan, arc, atol=1e-5)  # the path traced and drawn: the first model's
 
 
 def test_cautious_speed_lowers_the_plan_by_its_predicted_sigma(checkpoints):

@@ -87,24 +87,24 @@ class TrajectoryAgent:
         gains_for(CAR, self.tracker_overrides)  # a bad name fails here, not at the first reset
         torch.set_num_threads(int(threads))
         checkpoint = checkpoint or str(released(release))
-        if mc_dropout_samples:
-            if fused:
-                raise ValueError("mc_dropout_samples plans with the unfused model (the fused copy has no dropout); "
-                                 "leave fused unset or pass fused=false")
-            fused = False
-        self.model, self.model_name, self.planner, self.fused = _load_planner(
-            checkpoint, straight_history, current_frame_only, fused)
         self.mc_dropout = bool(mc_dropout_samples)
+        if self.mc_dropout and fused:
+            raise ValueError("mc_dropout_samples plans with the unfused model (the fused copy has no dropout); "
+                             "leave fused unset or pass fused=false")
+        self.model, self.model_name, task, self.fused = _load_trajectory_model(
+            checkpoint, False if self.mc_dropout else fused)
         if self.mc_dropout:
-            if get_model(self.model_name).task != "trajectory":
+            if task != "trajectory":
                 raise ValueError(f"mc_dropout_samples needs a windowed trajectory model; {checkpoint} holds "
                                  f"{self.model_name!r}")
             self.planner = McDropoutPlanner(self.model, int(mc_dropout_samples), 0, straight_history, current_frame_only)
+        else:
+            self.planner = planner_for(self.model, task, straight_history, current_frame_only, self.fused)
         self.speed_planner = None
         self.speed_model_name = None
         if speed_checkpoint:
-            _, self.speed_model_name, self.speed_planner, _ = _load_planner(
-                speed_checkpoint, straight_history, current_frame_only, fused)
+            speed_model, self.speed_model_name, speed_task, speed_fused = _load_trajectory_model(speed_checkpoint, fused)
+            self.speed_planner = planner_for(speed_model, speed_task, straight_history, current_frame_only, speed_fused)
         self.tracker: TrajectoryTracker | None = None
         self.last_plan: np.ndarray | None = None
         self.last_plan_sigma_m: np.ndarray | None = None
@@ -183,9 +183,9 @@ class TrajectoryAgent:
         return out
 
 
-def _load_planner(checkpoint: str, straight_history: bool, current_frame_only: bool, fused: bool | None):
-    """(model, its registry name, its driving-time planner, whether fused) of trajectory checkpoint
-    ``checkpoint``; ``fused`` None: fused where the model is the full VTGNet."""
+def _load_trajectory_model(checkpoint: str, fused: bool | None) -> tuple[torch.nn.Module, str, str, bool]:
+    """(model, its registry name, its task, whether to plan with its fused copy) of trajectory
+    checkpoint ``checkpoint``; ``fused`` None: fused where the model is the full VTGNet."""
     model, doc = load_model(checkpoint)
     name = doc["model"]["name"]
     task = get_model(name).task
@@ -196,7 +196,7 @@ def _load_planner(checkpoint: str, straight_history: bool, current_frame_only: b
     elif fused and not can_fuse(model):
         raise ValueError(f"fused=True needs the full VTGNet (variant M0); {checkpoint} holds "
                          f"{name!r}: pass fused=false or leave it unset")
-    return model, name, planner_for(model, task, straight_history, current_frame_only, bool(fused)), bool(fused)
+    return model, name, task, bool(fused)
 
 
 class ControlAgent:

@@ -44,7 +44,7 @@ class McDropoutPlanner(TrajectoryPlanner):
         self.rng = torch.Generator()
         self.last_spread_m: float | None = None
         super().__init__(model, straight_history, current_frame_only, fused=False)
-        self.net = _PooledDecoder(model)
+        self.net = _PooledDecoder(model, self.samples, self.rng)
         self.reset()
 
     def _encode(self, branch: int, frames: torch.Tensor) -> torch.Tensor:
@@ -58,7 +58,6 @@ class McDropoutPlanner(TrajectoryPlanner):
 
     @torch.no_grad()
     def step(self, image: np.ndarray, x: float, y: float, yaw: float, speed: float, command: int) -> TrajectoryOutput:
-        self.net.draw = (self.samples, self.rng)
         out = super().step(image, x, y, yaw, speed, command)
         self.last_spread_m = self.net.spread_m
         return out
@@ -66,20 +65,20 @@ class McDropoutPlanner(TrajectoryPlanner):
 
 class _PooledDecoder:
     """``decode(branch, pooled[1,12,P], motions[1,12,3])``: the plan with dropout off (returned) and
-    ``draw`` = (samples, generator) plans with dropout masks from that generator (their spread kept)."""
+    ``samples`` plans with dropout masks drawn from ``rng`` (their spread kept in ``spread_m``)."""
 
-    def __init__(self, model: torch.nn.Module):
+    def __init__(self, model: torch.nn.Module, samples: int, rng: torch.Generator):
         self.model = model
-        self.draw: tuple[int, torch.Generator] | None = None
+        self.samples = samples
+        self.rng = rng
         self.spread_m: float | None = None
 
     def decode(self, branch: int, pooled: torch.Tensor, motions: torch.Tensor) -> TrajectoryOutput:
         enc = self.model.branches[branch].encoder
         out = self.model.decode(branch, enc.fc(pooled), motions)
-        samples, rng = self.draw
         keep = 1.0 - float(enc.dropout.p)
-        many = pooled.expand(samples, *pooled.shape[1:])
-        masks = torch.bernoulli(torch.full(many.shape, keep), generator=rng) / keep
-        plans = self.model.decode(branch, enc.fc(many * masks), motions.expand(samples, *motions.shape[1:]))
+        many = pooled.expand(self.samples, *pooled.shape[1:])
+        masks = torch.bernoulli(torch.full(many.shape, keep), generator=self.rng) / keep
+        plans = self.model.decode(branch, enc.fc(many * masks), motions.expand(self.samples, *motions.shape[1:]))
         self.spread_m = float(plans.trajectory[:, :, :2].std(dim=0).mean())
         return out
