@@ -25,10 +25,12 @@ mkdir -p "$D" "$M" "$RUNS/done"
 SIZE=(--input-height 64 --input-width 144 --width-mult 0.5)
 FRAME=(--batch-size 64 --lr 3e-4 --patience 2 --threads "$THREADS")
 
-collect() {  # collect OUT ARGS...: a collection, resumed if OUT exists
+collect() {  # collect OUT ARGS...: a collection, resumed if OUT exists. Every image also gets its
+    # per-pixel semantic classes (--semantic: the same images, about a quarter more disk), so a frame
+    # planner can train with --semantic-weight on any of them.
     local out=$1; shift
     local resume=(); [ -d "$out" ] && resume=(--resume)
-    $PY -m vtg_gym.collect --out "$out" --workers "$WORKERS" --quiet "${resume[@]}" "$@"
+    $PY -m vtg_gym.collect --out "$out" --workers "$WORKERS" --quiet --semantic "${resume[@]}" "$@"
 }
 
 dagger() {  # dagger OUT SEED CHECKPOINT: 40 episodes driven by CHECKPOINT's model, expert-labelled, the expert

@@ -17,6 +17,7 @@ def make_store(root, n=3):
     outcomes = ["success", "timeout", "collision"]
     for i in range(n):
         steps, final = synthetic_steps(T=5 + i, seed=i)
+        steps["semantic"] = np.random.default_rng(i).integers(0, 8, (5 + i, 8, 10), dtype=np.uint8)
         attrs = {"outcome": outcomes[i % 3], "seed": 100 + i, "town": "Town01", "vehicle": "car",
                  "traffic": "empty", "weather": "clear_day"}
         write_episode(root, i, steps, attrs, final=final if i != 1 else None)
@@ -41,6 +42,7 @@ def test_export_roundtrip(tmp_path, monkeypatch):
         np.testing.assert_array_equal(ep_m.actions, ep_s["action"])
         np.testing.assert_array_equal(ep_m.infos["expert_action"][1:], ep_s["expert_action"])
         np.testing.assert_array_equal(ep_m.infos["noise"][1:], ep_s["noise"])
+        np.testing.assert_array_equal(ep_m.infos["semantic"][:T], ep_s["semantic"])  # aligned with the images
         timeout = ep_s.attrs["outcome"] == "timeout"
         assert bool(ep_m.truncations[-1]) == timeout and bool(ep_m.terminations[-1]) == (not timeout)
         assert not ep_m.terminations[:-1].any() and not ep_m.truncations[:-1].any()

@@ -175,14 +175,16 @@ class FrameBatch:
     command: torch.Tensor  # [B] long
     plan: torch.Tensor     # [B,22,3] float32
     lane: torch.Tensor     # [B,2] float32: lane offset [m], heading error [rad]
+    semantic: torch.Tensor | None = None  # [B,H/8,W/8] uint8 class ids, when every episode has them loaded
 
     def __len__(self) -> int:
         return int(self.command.shape[0])
 
 
 def build_frame_batch(episodes: Sequence[EpisodeData], pairs: np.ndarray) -> FrameBatch:
-    """Gather images, speeds, commands, plans and lane poses of (episode, step) ``pairs`` [B,2]."""
-    images, speed, cmd, plan, lane = [], [], [], [], []
+    """Gather images, speeds, commands, plans and lane poses (and semantic labels, where loaded) of
+    (episode, step) ``pairs`` [B,2]."""
+    images, speed, cmd, plan, lane, semantic = [], [], [], [], [], []
     for e, t in pairs:
         ep = episodes[int(e)]
         if ep.frames is None or ep.plan is None:
@@ -192,9 +194,14 @@ def build_frame_batch(episodes: Sequence[EpisodeData], pairs: np.ndarray) -> Fra
         cmd.append(ep.command[t])
         plan.append(ep.plan[t])
         lane.append((ep.lane_offset[t], ep.heading_error[t]))
+        if ep.semantic is not None:
+            semantic.append(ep.semantic[int(t)])
+    if semantic and len(semantic) != len(images):
+        raise ValueError("some episodes of this batch have semantic labels and some do not: train on data "
+                         "recorded with --semantic only")
     return FrameBatch(torch.stack(images), torch.tensor(np.asarray(speed, np.float32)),
                       torch.tensor(np.asarray(cmd)).long(), torch.from_numpy(np.asarray(plan, np.float32)),
-                      torch.tensor(np.asarray(lane, np.float32)))
+                      torch.tensor(np.asarray(lane, np.float32)), torch.stack(semantic) if semantic else None)
 
 
 def control_samples(episodes: Sequence[EpisodeData], mask: Callable[[EpisodeData], np.ndarray]) -> np.ndarray:

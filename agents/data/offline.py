@@ -16,6 +16,7 @@ import numpy as np
 import torch
 
 from agents.data.frames import cached_model_frames
+from agents.data.semantic import cached_semantic, semantic_grid
 from agents.data.splits import EVAL_SPLITS, SPLITS, split_episodes
 from agents.data.windows import EpisodeWindows, episode_windows
 
@@ -41,6 +42,7 @@ class EpisodeData:
     lane_offset: np.ndarray | None = field(default=None, repr=False)    # [T] float32, m (left positive)
     heading_error: np.ndarray | None = field(default=None, repr=False)  # [T] float32, rad
     pooled: torch.Tensor | None = field(default=None, repr=False)  # [T,P] float16: a frozen trunk's features
+    semantic: torch.Tensor | None = field(default=None, repr=False)  # [T,h,w] uint8: pooled semantic labels
 
     @property
     def weather(self) -> str:
@@ -59,12 +61,14 @@ class OfflineData:
     episode with ``seed``.
 
     ``frame_size`` (H, W) is the network input; frames are loaded (and resized) only for the episodes
-    of ``frame_splits``, so an evaluation does not hold the training images.
+    of ``frame_splits``, so an evaluation does not hold the training images. ``semantic``: also load
+    those episodes' semantic labels pooled onto the frame size's stride-8 grid (``ep.semantic``;
+    agents.data.semantic); an episode recorded without them is an error naming it.
     """
 
     def __init__(self, path: str | os.PathLike | Sequence[str | os.PathLike], frame_size: tuple[int, int] | None,
                  ratios: Sequence[float] = (0.7, 0.1, 0.2), seed: int = 0,
-                 frame_splits: Iterable[str] = SPLITS):
+                 frame_splits: Iterable[str] = SPLITS, semantic: bool = False):
         from vtg_gym.dataset import load  # the dataset format belongs to vtg_gym
 
         paths = [path] if isinstance(path, (str, os.PathLike)) else list(path)
@@ -114,6 +118,29 @@ class OfflineData:
         for ep in self.episodes:
             if self.split_of[ep.index] not in frame_splits:
                 ep.frames = None
+            elif semantic and convert:
+                ep.semantic = self.load_semantic(ep.index)
+
+    def load_semantic(self, index: int) -> torch.Tensor:
+        """Semantic labels of episode ``index`` pooled onto the frame size's stride-8 grid, uint8 [T,h,w]
+        (loaded once, then kept); ValueError if it was recorded without them."""
+        ep = self.episodes[index]
+        if ep.semantic is not None:
+            return ep.semantic
+        if self.frame_size is None:
+            raise ValueError("this OfflineData was opened without a frame size")
+        ds, i = self._where[index]
+        path = ds.path(i)
+
+        def read():
+            ep, _ = ds.read(i, ["semantic"])
+            if "semantic" not in ep:
+                raise ValueError(f"episode {path} has no semantic labels: record the data with "
+                                 "python -m vtg_gym.collect --semantic")
+            return ep["semantic"]
+
+        ep.semantic = cached_semantic(path, read, semantic_grid(*self.frame_size))
+        return ep.semantic
 
     def episode_file(self, index: int):
         """The dataset file episode ``index`` was read from."""

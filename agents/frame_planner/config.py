@@ -18,10 +18,20 @@ class FramePlannerConfig(FrameEncoderConfig):
     lane_weight: float = 0.2
     """Weight of the lane-pose loss (lane offset and heading error, read from the image alone) beside
     the plan loss (both on standardised values)."""
+    semantic_weight: float = 0.0
+    """Weight of an auxiliary semantic loss (0 = no semantic head): a dense head on the trunk
+    (agents/nn/semantic_head.py) predicts the class of every stride-8 cell (road, sidewalk, object,
+    sky, vehicle, pedestrian...; vtg_gym.render.labels), class-weighted cross entropy beside the plan
+    loss. Needs data recorded with `python -m vtg_gym.collect --semantic`."""
+    semantic_hidden: int = 64
+    """Channels of the semantic head's convolutions."""
 
     def __post_init__(self) -> None:
         super().__post_init__()
         if self.speed_dim < 1 or self.head_hidden < 1:
             raise ValueError(f"speed_dim and head_hidden must be positive, got {self.speed_dim}, {self.head_hidden}")
-        if self.lane_weight < 0:
-            raise ValueError(f"lane_weight must be >= 0, got {self.lane_weight}")
+        if self.lane_weight < 0 or self.semantic_weight < 0:
+            raise ValueError(f"lane_weight and semantic_weight must be >= 0, got {self.lane_weight}, "
+                             f"{self.semantic_weight}")
+        if self.semantic_hidden < 1:
+            raise ValueError(f"semantic_hidden must be positive, got {self.semantic_hidden}")

@@ -74,6 +74,17 @@ class FrameEncoder(nn.Module):
             out = self.trunk.pool(images.contiguous(memory_format=torch.channels_last), frame_weight)
         return out.float()
 
+    def maps(self, images: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+        """(pooled [N, pooled_dim], the trunk's last map, its stride-8 map), float32: for a dense head
+        beside the pooled features (``MobileNetV2.forward_tapped``)."""
+        if not self.fast_cpu:
+            final, tap = self.trunk.forward_tapped(images)
+        else:
+            with torch.autocast("cpu", dtype=torch.bfloat16):
+                final, tap = self.trunk.forward_tapped(images.contiguous(memory_format=torch.channels_last))
+            final, tap = final.float(), tap.float()
+        return final.mean(dim=(2, 3)), final, tap
+
     def project(self, pooled: torch.Tensor) -> torch.Tensor:
         """Dropout + FC on pooled features of any leading shape: [..., pooled_dim] -> [..., feature_dim]."""
         return self.fc(self.dropout(pooled))

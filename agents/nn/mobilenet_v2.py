@@ -105,11 +105,16 @@ class MobileNetV2(nn.Module):
         cin = make_divisible(STEM_CHANNELS * width_mult)
         self.last_channel = make_divisible(LAST_CHANNELS * max(1.0, width_mult))
         blocks: list[nn.Module] = [ConvNormAct(in_channels, cin, stride=2)]
+        stride = 2
         for t, c, n, s in INVERTED_RESIDUAL_SETTING:
             cout = make_divisible(c * width_mult)
             for i in range(n):
                 blocks.append(InvertedResidual(cin, cout, s if i == 0 else 1, t))
                 cin = cout
+            stride *= s
+            if stride == 8 and not hasattr(self, "tap_index"):
+                #: the last block at stride 8 (before the next stage halves the map): forward_tapped's map
+                self.tap_index, self.tap_channels = len(blocks) - 1, cout
         blocks.append(ConvNormAct(cin, self.last_channel, kernel=1))
         self.features = nn.Sequential(*blocks)
         self._init_weights()
@@ -130,6 +135,17 @@ class MobileNetV2(nn.Module):
         for block in self.features:
             x = block(x, frame_weight)
         return x
+
+    def forward_tapped(self, x: torch.Tensor,
+                       frame_weight: torch.Tensor | None = None) -> tuple[torch.Tensor, torch.Tensor]:
+        """(the final map [N, last_channel, H/32, W/32], the stride-8 map [N, tap_channels, H/8, W/8]
+        after block ``tap_index``): a dense head can see detail the last map has pooled away."""
+        tap = x
+        for i, block in enumerate(self.features):
+            x = block(x, frame_weight)
+            if i == self.tap_index:
+                tap = x
+        return x, tap
 
     def pool(self, x: torch.Tensor, frame_weight: torch.Tensor | None = None) -> torch.Tensor:
         """Global-average-pooled features [N, last_channel]."""

@@ -151,7 +151,7 @@ def run_training(cfg: TrainConfig, model_cfg: Any | None = None, log: Callable[[
             model.zero_init_outputs()
 
     data = OfflineData(cfg.data, (model_cfg.input_height, model_cfg.input_width), cfg.split, cfg.seed,
-                       frame_splits=("train", "val"))
+                       frame_splits=("train", "val"), semantic=getattr(model_cfg, "semantic_weight", 0.0) > 0)
     task = TRAINING_TASKS[spec.task](cfg, spec.samples)
     out.mkdir(parents=True, exist_ok=True)
     log(f"{spec.name}: {spec.summary}")

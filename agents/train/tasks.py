@@ -27,6 +27,7 @@ from agents.data.batching import (
     pack_batches,
 )
 from agents.data.frames import as_tensor, cache_file, load_cached
+from agents.data.semantic import class_weights
 from agents.data.offline import EpisodeData, OfflineData
 from agents.data.stats import format_counts, image_channel_stats, moment_stats, sample_counts
 from agents.data.splits import SPLITS
@@ -234,6 +235,8 @@ class FrameTask:
         model.output_scale.set(*moment_stats(plans.reshape(len(plans), -1)))
         lane = np.concatenate([np.stack([ep.lane_offset, ep.heading_error], 1)[self.mask(ep)] for ep in train])
         model.lane_scale.set(*moment_stats(lane))
+        if model.semantic_head is not None:  # rare classes (walkers) weigh more in the semantic loss
+            model.semantic_class_weight.copy_(class_weights([ep.semantic[self.mask(ep)] for ep in train]))
 
     def plan(self, data: OfflineData, split: str, epoch: int | None) -> list[Any]:
         pairs = control_samples(data.split(split), self.mask)
@@ -251,7 +254,7 @@ class FrameTask:
         return model(batch.images, batch.speed, batch.command)
 
     def loss(self, model: nn.Module, batch) -> torch.Tensor:
-        return frame_planner_loss(self.forward(model, batch), model, batch.plan, batch.lane)
+        return frame_planner_loss(self.forward(model, batch), model, batch.plan, batch.lane, batch.semantic)
 
 
 class ControlTask:

@@ -110,6 +110,10 @@ def build_parser() -> argparse.ArgumentParser:
                         "the data are the same)")
     p.add_argument("--record-max", type=int, default=0, metavar="N",
                    help="with --record: keep at most N videos, the first by episode id (0: no limit)")
+    p.add_argument("--semantic", action="store_true",
+                   help="also record each image's per-pixel semantic classes (ground kinds, objects, sky, vehicles, "
+                        "pedestrians; vtg_gym.render.labels) as the step field 'semantic': auxiliary training targets "
+                        "(agents.train --semantic-weight)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     return p
 
@@ -145,7 +149,7 @@ def config_from_args(args: argparse.Namespace) -> CollectConfig:
         episodes_per_weather=args.episodes_per_weather, noise=args.noise, noise_period_s=args.noise_period,
         resolution=tuple(args.resolution), route_length_m=(float(lo), float(hi)), seed=args.seed, agent=args.agent,
         agent_kwargs=dict(args.agent_kwargs), labeller=args.labeller, takeover_offset_m=args.takeover_offset,
-        takeover_s=args.takeover_hold)
+        takeover_s=args.takeover_hold, semantic=args.semantic)
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -89,7 +89,8 @@ def drive(env, agent: Agent, seed: int, record_images: bool = True, weather: str
     planner = getattr(labeller, "plan", None)
     rows: dict[str, list] = {k: [] for k in ("image", "position", "yaw", "speed", "command", "action", "expert_action",
                                              "noise", "collision", "lane_offset", "heading_error",
-                                             "route_completion", "reward", "time", "expert_plan", "driver", "odometry")}
+                                             "route_completion", "reward", "time", "expert_plan", "driver", "odometry",
+                                             "semantic")}
     taken, calm_s, dt = False, 0.0, float(env.unwrapped.config.dt)
     while True:
         label = np.asarray(labeller.act(obs, info), dtype=np.float32)
@@ -108,6 +109,8 @@ def drive(env, agent: Agent, seed: int, record_images: bool = True, weather: str
             on_frame(env, nobs, ninfo)
         if record_images:
             rows["image"].append(obs["image"])
+        if "semantic" in info:  # the env labels its frames (semantic_labels=True)
+            rows["semantic"].append(info["semantic"])
         rows["position"].append(info["position"])
         rows["yaw"].append(info["yaw"])
         rows["speed"].append(info["speed"])
@@ -147,7 +150,7 @@ def record_episode(spec: EpisodeSpec, setup: tuple[str, CollectConfig, RecordCon
     # The weather is chosen per reset, so one env serves every weather of a town/vehicle/traffic.
     env = state.envs.get(cfg.noise_config, town=spec.town, vehicle=spec.vehicle, traffic=spec.traffic,
                          camera={"height": h, "width": w}, route_length_m=tuple(cfg.route_length_m),
-                         camera_enabled=True, privileged_info=any(map(needs_privileged, (state.agent, state.labeller))),
+                         camera_enabled=True, semantic_labels=cfg.semantic, privileged_info=any(map(needs_privileged, (state.agent, state.labeller))),
                          **({"render_mode": "rgb_array"} if record.enabled else {}))
     t0 = time.perf_counter()
     recorder = EpisodeRecorder(video_path(out, spec.episode_id), env.metadata["render_fps"]) if record.enabled else None

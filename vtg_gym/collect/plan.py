@@ -62,6 +62,8 @@ class CollectConfig:
         ego is back within ``takeover_offset_m / 4`` and heading within 0.1 rad with the labeller not
         braking for ``takeover_s`` (0: never take over; the episode ends where the agent fails).
     takeover_s: how long the ego must be back on its lane before the agent drives again [s].
+    semantic: also record each image's per-pixel semantic classes (``semantic``, uint8 HxW,
+        ``vtg_gym.render.labels.SEMANTIC_CLASSES``): auxiliary targets for training.
     """
 
     towns: tuple[str, ...] = ("Town01",)
@@ -79,6 +81,7 @@ class CollectConfig:
     labeller: str = "expert"
     takeover_offset_m: float = 0.0
     takeover_s: float = 1.0
+    semantic: bool = False
     noise_config: NoiseConfig = field(init=False)
 
     def __post_init__(self) -> None:

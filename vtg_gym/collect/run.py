@@ -46,6 +46,8 @@ def _check_resume(out: Path, cfg: CollectConfig, resume: bool) -> None:
         raise CollectError(f"{out} already holds {len(done)} episodes; pass --resume to continue that run, "
                            "or choose another --out")
     old = meta.get("collect")
+    if old is not None:  # options added since that run was written count at their defaults
+        old = {**CollectConfig().to_json(), **old}
     if old is not None and old != cfg.to_json():
         diff = {k: (old.get(k), v) for k, v in cfg.to_json().items() if old.get(k) != v}
         raise CollectError(f"{out} was collected with other options; differences (old, new): {diff}. "

@@ -21,7 +21,9 @@ Mapping of one episode of T steps to a Minari episode:
 * ``infos`` (T + 1 entries): ``expert_action`` (the label), ``noise``, ``collision``, ``lane_offset``,
   ``heading_error``, ``route_completion``, ``time``, the first entry the reset's (zeros) and entry
   t + 1 step t's; and the world pose of each observation, ``position`` [T+1,3] (x, y, z [m]) and
-  ``yaw`` [T+1] (rad), aligned with ``observations``.
+  ``yaw`` [T+1] (rad), aligned with ``observations``; for a collection recorded with ``--semantic``,
+  ``semantic`` [T+1,H,W] (uint8, ``vtg_gym.render.labels.SEMANTIC_CLASSES``), the per-pixel classes
+  of each observation's image (the terminal one repeats the last recorded).
 * ``env_spec``: ``vtg_gym/Drive-v0`` with the collection's town, vehicle, traffic, weathers, camera
   size and route lengths, behind AddNoise with the collection's period; ``eval_env_spec``: the
   benchmark task of that town, vehicle and traffic (all weathers, AddNoise every 5 s). So
@@ -105,6 +107,9 @@ def episode_buffer(ep: Episode, index: int):
     for name in INFO_FIELDS:
         arr = np.asarray(ep[name])
         infos[name] = np.concatenate([np.zeros_like(arr[:1]), arr])  # reset info first, as Minari expects
+    if "semantic" in ep.keys():  # recorded with --semantic: the labels of each observed image
+        arr = np.asarray(ep["semantic"])
+        infos["semantic"] = np.concatenate([arr, arr[-1:]])  # entry t: observation t's (the last repeated)
     infos["position"], infos["yaw"] = position, yaw
     return EpisodeBuffer(id=index, seed=ep.attrs.get("seed"), observations=obs,
                          actions=np.asarray(ep["action"], np.float32), rewards=list(np.asarray(ep["reward"], float)),

@@ -53,6 +53,9 @@ OPTIONAL_STEP_FIELDS: dict[str, Field] = {
                                        "relative to the episode's start pose"),
     "driver": Field("int8", (), "who chose this step's action: 0 the labeller (the expert), 1 the agent "
                                 "being trained (DAgger collection)"),
+    "semantic": Field("uint8", (-1, -1), "per-pixel semantic class of ``image`` (vtg_gym.render.labels."
+                                         "SEMANTIC_CLASSES: lot, road, sidewalk, marking, object, sky, vehicle, "
+                                         "pedestrian), HxW (python -m vtg_gym.collect --semantic)"),
 }
 
 #: Episode-level attributes (JSON-serialisable), written next to the arrays.

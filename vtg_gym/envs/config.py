@@ -69,6 +69,10 @@ class DriveConfig:
     privileged_info: put the expert's inputs (route, ego state, other road users) into
         ``info["privileged"]`` as plain arrays (``vtg_gym.envs.privileged_info``), so that an expert
         outside the env's process (``SubprocVecEnv``, any wrapper stack) can act: ``ExpertAgent().act(obs, info)``.
+    semantic_labels: also put the camera frame's per-pixel semantic classes into ``info["semantic"]``
+        (uint8 HxW, ids of ``vtg_gym.render.labels.SEMANTIC_CLASSES``: ground kinds, objects, sky,
+        vehicles, pedestrians): auxiliary training targets (``python -m vtg_gym.collect --semantic``).
+        Needs the camera (``camera_enabled`` and a camera observation).
     reward: reward weights.
     """
 
@@ -91,6 +95,7 @@ class DriveConfig:
     observation: str = "camera"
     camera_enabled: bool = True
     privileged_info: bool = False
+    semantic_labels: bool = False
     reward: RewardConfig = field(default_factory=RewardConfig)
 
     def __post_init__(self) -> None:
@@ -98,6 +103,10 @@ class DriveConfig:
         choice(self.vehicle, VEHICLES, "vehicle")
         choice(self.traffic, TRAFFIC_KINDS, "traffic")
         choice(self.observation, OBSERVATIONS, "observation")
+        if self.semantic_labels and (not self.camera_enabled or self.observation == "state"):
+            raise ValueError("semantic_labels labels the camera frame: it needs camera_enabled=True and a camera "
+                             f"observation ('camera' or 'camera+state'), got camera_enabled={self.camera_enabled}, "
+                             f"observation={self.observation!r}")
         if not 0.0 <= self.traffic_density <= 1.0:
             raise ValueError(f"traffic_density must be within 0..1, got {self.traffic_density}")
         for w in self.weathers:

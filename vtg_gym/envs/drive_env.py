@@ -45,7 +45,8 @@ positive), ``heading_error_rad``, ``collision`` (none/static/vehicle/pedestrian)
 ``command_name``, ``town``, ``vehicle``, ``weather``, ``traffic``, ``time_s``, ``time_limit_s``,
 ``action_applied``, ``action_clipped``, and on the last step ``outcome`` (success, collision, timeout,
 off_route). With ``privileged_info=True``, also ``privileged``: the expert's inputs as plain arrays
-(``vtg_gym.envs.privileged_info``).
+(``vtg_gym.envs.privileged_info``); with ``semantic_labels=True``, ``semantic``: the observed image's
+per-pixel classes (uint8 HxW, ``vtg_gym.render.labels.SEMANTIC_CLASSES``).
 
 **Seeding**: ``reset(seed=s)`` fixes the route, the weather (when sampled), the traffic and every random
 detail; the same seed and the same actions give bit-identical observations.
@@ -144,6 +145,7 @@ class DriveEnv(gym.Env):
         self.route: Route | None = None
         self._episodes = 0
         self._blank: np.ndarray | None = None
+        self._semantic: np.ndarray | None = None  # the last observed frame's classes (semantic_labels)
 
     # -- episode ---------------------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
@@ -236,7 +238,9 @@ class DriveEnv(gym.Env):
         return obs
 
     def _camera_obs(self, state, route_index: int) -> dict[str, Any]:
-        if self.config.camera_enabled:
+        if self.config.semantic_labels:
+            image, self._semantic = self.world.render_labelled(self.weather)
+        elif self.config.camera_enabled:
             image = self.world.render(self.weather)
         else:
             image = self._blank
@@ -283,6 +287,8 @@ class DriveEnv(gym.Env):
             info["outcome"] = outcome
         if self.config.privileged_info:
             info[PRIVILEGED_KEY] = encode_privileged(self.privileged(), self._episodes)
+        if self.config.semantic_labels:
+            info["semantic"] = self._semantic
         return info
 
     # -- privileged access (for the expert and for analysis; agents must not use it) -------------

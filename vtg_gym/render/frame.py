@@ -18,11 +18,13 @@ OBJECT, SKY = 4, 5
 @dataclass
 class Frame:
     """rgb: uint8 HxWx3; depth_m: float32 HxW along the optical axis (``far`` for the sky);
-    surface: uint8 HxW class per pixel (LOT, ROAD, SIDEWALK, MARKING, OBJECT, SKY)."""
+    surface: uint8 HxW class per pixel (LOT, ROAD, SIDEWALK, MARKING, OBJECT, SKY); body: int32 HxW, the
+    PyBullet body drawn at each pixel (-1 for the sky and the cast ground), when rendered with bodies."""
 
     rgb: np.ndarray
     depth_m: np.ndarray
     surface: np.ndarray
+    body: np.ndarray | None = None
 
 
 @lru_cache(maxsize=32)

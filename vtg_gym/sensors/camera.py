@@ -84,13 +84,15 @@ class Camera:
         self._proj = p.computeProjectionMatrixFOV(config.vertical_fov_deg, config.width / config.height,
                                                   config.near_m, config.far_m)
 
-    def render(self, pose: CameraPose, lighting: Lighting) -> tuple[np.ndarray, np.ndarray]:
-        """Render (rgb uint8 HxWx3, depth float32 HxW in metres; ``far_m`` where nothing was drawn)."""
+    def render(self, pose: CameraPose, lighting: Lighting,
+               bodies: bool = False) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+        """Render (rgb uint8 HxWx3, depth float32 HxW in metres, ``far_m`` where nothing was drawn; body
+        int32 HxW: the PyBullet body drawn at each pixel, -1 for none, only with ``bodies``, else None)."""
         c = self.config
         view = p.computeViewMatrix(pose.eye.tolist(), (pose.eye + pose.forward).tolist(), pose.up.tolist())
-        _, _, rgba, depth, _ = p.getCameraImage(
+        _, _, rgba, depth, seg = p.getCameraImage(
             c.width, c.height, view, self._proj, renderer=p.ER_TINY_RENDERER, shadow=0,
-            flags=p.ER_NO_SEGMENTATION_MASK, lightDirection=list(lighting.direction),
+            flags=0 if bodies else p.ER_NO_SEGMENTATION_MASK, lightDirection=list(lighting.direction),
             lightColor=list(lighting.color), lightAmbientCoeff=lighting.ambient,
             lightDiffuseCoeff=lighting.diffuse, lightSpecularCoeff=lighting.specular,
             physicsClientId=self.client)
@@ -101,4 +103,5 @@ class Camera:
         # Those pixels count as nothing drawn; the ground caster or the sky then fills them.
         d[~np.isfinite(d)] = 1.0
         depth_m = c.far_m * c.near_m / (c.far_m - (c.far_m - c.near_m) * d)
-        return np.ascontiguousarray(rgb), depth_m
+        body = np.asarray(seg, dtype=np.int32).reshape(c.height, c.width) if bodies else None
+        return np.ascontiguousarray(rgb), depth_m, body

@@ -10,6 +10,7 @@ import pybullet as p
 
 from vtg_gym.render.frame import OBJECT, SKY, Frame, ground_shade
 from vtg_gym.render.ground import GroundCaster, ground_map
+from vtg_gym.render.labels import semantic_labels
 from vtg_gym.sensors.camera import Camera, CameraConfig, Lighting, mount_pose
 from vtg_gym.town import Town
 from vtg_gym.traffic.base import make_traffic
@@ -90,18 +91,31 @@ class World:
         pose = mount_pose(state.position, state.rotation, self.ego.spec.camera)
         return weather.apply(self.render_frame(self.camera, self.ground, pose, weather.preset.lighting), pose)
 
-    def render_frame(self, camera: Camera, ground: GroundCaster, pose, lighting: Lighting) -> Frame:
-        """Render 3D geometry with TinyRenderer, then cast the ground into the pixels left empty."""
+    def render_labelled(self, weather: WeatherRenderer) -> tuple[np.ndarray, np.ndarray]:
+        """The front camera image (as ``render``) and its per-pixel semantic classes (uint8 HxW,
+        ``vtg_gym.render.labels.SEMANTIC_CLASSES``): the same frame, so both show the same instant."""
+        state = self.ego.state()
+        pose = mount_pose(state.position, state.rotation, self.ego.spec.camera)
+        frame = self.render_frame(self.camera, self.ground, pose, weather.preset.lighting, bodies=True)
+        labels = semantic_labels(frame, self.traffic.body_classes)
+        return weather.apply(frame, pose), labels
+
+    def render_frame(self, camera: Camera, ground: GroundCaster, pose, lighting: Lighting,
+                     bodies: bool = False) -> Frame:
+        """Render 3D geometry with TinyRenderer, then cast the ground into the pixels left empty; with
+        ``bodies`` the frame also holds the PyBullet body drawn at each pixel."""
         cfg = camera.config
         self.scene.update_visibility(pose.eye[:2], pose.yaw, np.radians(cfg.fov_deg) / 2 + 0.35, cfg.far_m)
-        rgb, depth = camera.render(pose, lighting)
+        rgb, depth, body = camera.render(pose, lighting, bodies)
         empty = depth >= cfg.far_m * 0.999
         surface = np.where(empty, SKY, OBJECT).astype(np.uint8)
         idx, ground_rgb, ground_depth, cls = ground.cast(pose.eye, pose.forward, pose.up, empty, ground_shade(lighting))
         rgb.reshape(-1, 3)[idx] = ground_rgb
         depth.reshape(-1)[idx] = ground_depth
         surface.reshape(-1)[idx] = cls
-        return Frame(rgb, depth, surface)
+        if body is not None:
+            body.reshape(-1)[idx] = -1
+        return Frame(rgb, depth, surface, body)
 
     def close(self) -> None:
         if self.client is not None:
