@@ -1,6 +1,7 @@
 """The semantic auxiliary target of the frame planner: labels pooled onto the head's grid with road
 users kept, class weights, the tapped trunk, and a frame planner that learns the labels beside its plan."""
 
+import json
 import shutil
 
 import numpy as np
@@ -83,15 +84,25 @@ def _train(out, data, **kw):
                         log=lambda *_: None)
 
 
-def test_frame_planner_learns_the_labels_beside_its_plan_and_needs_them():
+@pytest.fixture(scope="module")
+def semantic_run():
+    """(labelled fixture, a trained semantic frame planner's run directory, its result)."""
+    before = torch.get_num_threads()
+    torch.set_num_threads(1)
     data = _with_semantic(fixture_dataset())
+    out = scratch_dir("fp_semantic")
+    res = _train(out, data)
+    torch.set_num_threads(before)
+    return data, out, res
+
+
+def test_frame_planner_learns_the_labels_beside_its_plan_and_needs_them(semantic_run):
+    data, out, res = semantic_run
     off = OfflineData(data, (H, W), frame_splits=("train",), semantic=True)
     eps = [ep for ep in off.split("train")]
     assert eps[0].semantic.shape == (len(eps[0]), *semantic_grid(H, W))
     assert any(bool((ep.semantic == VEHICLE).any()) for ep in eps)  # the obstacles are in the labels
 
-    out = scratch_dir("fp_semantic")
-    res = _train(out, data)
     model, _ = load_model(out / "best.pt")
     assert model.semantic_head is not None and model.semantic_class_weight[VEHICLE] > model.semantic_class_weight[ROAD]
     model.eval()
@@ -104,3 +115,26 @@ def test_frame_planner_learns_the_labels_beside_its_plan_and_needs_them():
 
     with pytest.raises(ValueError, match="--semantic"):
         _train(scratch_dir("fp_no_labels"), fixture_dataset(), epochs=1)
+
+
+def test_frame_perception_compares_stops_and_semantic_classes(semantic_run, tmp_path, capsys):
+    from experiments.frame_perception import main
+
+    data, out, _ = semantic_run
+    plain = scratch_dir("fp_plain")
+    run_training(TrainConfig(model="frame_planner", data=data, out=str(plain), epochs=1, batch_size=16, seed=0,
+                             progress=False, fast_cpu="off"), tiny_config("frame_planner"), log=lambda *_: None)
+    assert main(["--data", data, "--candidate", f"semantic={out / 'best.pt'}", f"plain={plain / 'best.pt'}",
+                 "--out", str(tmp_path)]) == 0
+    doc = json.loads((tmp_path / "frame_perception.json").read_text())
+    sem, pl = doc["candidates"]["semantic"], doc["candidates"]["plain"]
+    assert sem["samples"] == pl["samples"] > 0 and pl["semantic"] is None
+    assert sem["semantic"]["sky"]["recall"] > 0.9 and sem["semantic"]["vehicle"]["cells"] > 0
+    from agents.trajectory.stops import stop_samples
+    eps = OfflineData(data, None).split("all")
+    assert sem["stop_samples"] == sum(int(stop_samples(ep.speed, ep.plan[:, -1, 2]).sum()) for ep in eps)
+    text = (tmp_path / "frame_perception.md").read_text()
+    assert "| stop recall |" in text and "| vehicle |" in text
+    with pytest.raises(SystemExit) as bad:
+        main(["--data", data, "--candidate", "no_path"])
+    assert bad.value.code == 2 and "NAME=CHECKPOINT" in capsys.readouterr().err
