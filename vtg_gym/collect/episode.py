@@ -150,7 +150,8 @@ def record_episode(spec: EpisodeSpec, setup: tuple[str, CollectConfig, RecordCon
     # The weather is chosen per reset, so one env serves every weather of a town/vehicle/traffic.
     env = state.envs.get(cfg.noise_config, town=spec.town, vehicle=spec.vehicle, traffic=spec.traffic,
                          camera={"height": h, "width": w}, route_length_m=tuple(cfg.route_length_m),
-                         camera_enabled=True, semantic_labels=cfg.semantic, privileged_info=any(map(needs_privileged, (state.agent, state.labeller))),
+                         camera_enabled=True, semantic_labels=cfg.semantic,
+                         privileged_info=any(map(needs_privileged, (state.agent, state.labeller))),
                          **({"render_mode": "rgb_array"} if record.enabled else {}))
     t0 = time.perf_counter()
     recorder = EpisodeRecorder(video_path(out, spec.episode_id), env.metadata["render_fps"]) if record.enabled else None
