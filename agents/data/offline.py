@@ -133,11 +133,11 @@ class OfflineData:
         path = ds.path(i)
 
         def read():
-            arrays, _ = ds.read(i, ["semantic"])
-            if "semantic" not in arrays:
+            ep, _ = ds.read(i, ["semantic"])
+            if "semantic" not in ep:
                 raise ValueError(f"episode {path} has no semantic labels: record the data with "
                                  "python -m vtg_gym.collect --semantic")
-            return arrays["semantic"]
+            return ep["semantic"]
 
         ep.semantic = cached_semantic(path, read, semantic_grid(*self.frame_size))
         return ep.semantic

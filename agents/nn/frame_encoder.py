@@ -8,7 +8,6 @@ dropout and projection per window (``project``), which keeps dropout masks indep
 
 from __future__ import annotations
 
-import contextlib
 from dataclasses import dataclass
 
 import torch
@@ -67,26 +66,23 @@ class FrameEncoder(nn.Module):
     def pooled_dim(self) -> int:
         return self.trunk.last_channel
 
-    def _trunk_mode(self, images: torch.Tensor) -> tuple[contextlib.AbstractContextManager, torch.Tensor]:
-        """The autocast context and the input layout the trunk runs in (``fast_cpu`` or plain)."""
-        if not self.fast_cpu:
-            return contextlib.nullcontext(), images
-        return torch.autocast("cpu", dtype=torch.bfloat16), images.contiguous(memory_format=torch.channels_last)
-
     def pooled(self, images: torch.Tensor, frame_weight: torch.Tensor | None = None) -> torch.Tensor:
         """Trunk + global average pool: [N, pooled_dim]. ``frame_weight`` counts repeated frames."""
-        context, images = self._trunk_mode(images)
-        with context:
-            out = self.trunk.pool(images, frame_weight)
+        if not self.fast_cpu:
+            return self.trunk.pool(images, frame_weight)
+        with torch.autocast("cpu", dtype=torch.bfloat16):
+            out = self.trunk.pool(images.contiguous(memory_format=torch.channels_last), frame_weight)
         return out.float()
 
     def maps(self, images: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
         """(pooled [N, pooled_dim], the trunk's last map, its stride-8 map), float32: for a dense head
         beside the pooled features (``MobileNetV2.forward_tapped``)."""
-        context, images = self._trunk_mode(images)
-        with context:
+        if not self.fast_cpu:
             final, tap = self.trunk.forward_tapped(images)
-        final, tap = final.float(), tap.float()
+        else:
+            with torch.autocast("cpu", dtype=torch.bfloat16):
+                final, tap = self.trunk.forward_tapped(images.contiguous(memory_format=torch.channels_last))
+            final, tap = final.float(), tap.float()
         return final.mean(dim=(2, 3)), final, tap
 
     def project(self, pooled: torch.Tensor) -> torch.Tensor:
