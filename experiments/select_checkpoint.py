@@ -12,10 +12,16 @@ tuned on the test episodes, and on every task by default (a subset chose wrong: 
 into ``RUNS/<name>`` (resumable: a rerun skips finished episodes); the one with the highest mean
 success over the tasks wins, ties broken by the mean route completion. The table is printed and
 written to ``RUNS/selection.md``, the choice to ``RUNS/selection.json``.
+
+Every candidate drives the same episodes, so each is also compared with the first one given (the
+reference, e.g. the release) episode by episode: how many it succeeded on that the reference failed,
+how many the other way, and the exact sign test's p of that split. At 10 episodes per task a mean
+success several points apart is often a split like 7 to 4 (p = 0.55): noise, not a better model.
 """
 
 from __future__ import annotations
 
+import csv
 import json
 import shutil
 import sys
@@ -23,6 +29,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from experiments.paths import portable
+from vtg_gym.benchmark.metrics import sign_test
 from vtg_gym.benchmark.tasks import TASKS
 from vtg_gym.strict import json_object
 
@@ -87,7 +94,39 @@ def score(results: dict[str, dict], tasks: tuple[str, ...]) -> tuple[float, floa
             sum(results[t]["route_completion"] for t in tasks) / len(tasks))
 
 
-def render(scores: dict[str, tuple[float, float]], results: dict[str, dict], cfg: SelectConfig, best: str) -> str:
+def episode_successes(run: Path) -> dict[tuple[str, str], bool]:
+    """(task, episode index) -> success, of the episodes a benchmark run wrote to its ``episodes.csv``."""
+    with open(run / "episodes.csv", newline="") as f:
+        return {(row["task"], row["index"]): row["success"] == "True" for row in csv.DictReader(f)}
+
+
+def paired(reference: dict[tuple[str, str], bool], other: dict[tuple[str, str], bool]) -> dict[str, float]:
+    """``other`` against ``reference`` on the episodes both drove: episodes, better, worse, sign-test p."""
+    shared = reference.keys() & other.keys()
+    better = sum(1 for k in shared if other[k] and not reference[k])
+    worse = sum(1 for k in shared if reference[k] and not other[k])
+    return {"episodes": len(shared), "better": better, "worse": worse, "p": sign_test(better, worse)}
+
+
+def format_p(p: float) -> str:
+    """A p-value to three decimals, or ``< 0.001``."""
+    return f"{p:.3f}" if p >= 0.001 else "< 0.001"
+
+
+def render_paired(pairs: dict[str, dict[str, float]], reference: str) -> list[str]:
+    """The paired table's lines (none when there is a single candidate)."""
+    if not pairs:
+        return []
+    lines = [f"Against `{reference}` on the same episodes (better: it succeeded where `{reference}` failed; "
+             "worse: the other way; p: two-sided exact sign test):", "",
+             "| candidate | episodes | better | worse | p |", "|---|---|---|---|---|"]
+    lines += [f"| {name} | {d['episodes']} | {d['better']} | {d['worse']} | {format_p(d['p'])} |"
+              for name, d in pairs.items()]
+    return lines + [""]
+
+
+def render(scores: dict[str, tuple[float, float]], results: dict[str, dict], cfg: SelectConfig, best: str,
+           pairs: dict[str, dict[str, float]] | None = None) -> str:
     head = "| candidate | " + " | ".join(cfg.tasks) + " | mean success % | mean route % |"
     lines = [f"# Checkpoint selection: {cfg.agent}, {cfg.episodes_per_task} episodes per task, seed {cfg.seed}", "",
              head, "|---" * (len(cfg.tasks) + 3) + "|"]
@@ -95,7 +134,8 @@ def render(scores: dict[str, tuple[float, float]], results: dict[str, dict], cfg
         cells = " | ".join(f"{100 * results[name][t]['success_rate']:.1f}" for t in cfg.tasks)
         mark = " (chosen)" if name == best else ""
         lines.append(f"| {name}{mark} | {cells} | {100 * s:.1f} | {100 * r:.1f} |")
-    lines += ["", "Checkpoints: " + ", ".join(f"{n} = {portable(p)}" for n, p in cfg.candidates.items()), ""]
+    lines += [""] + render_paired(pairs or {}, next(iter(cfg.candidates)))
+    lines += ["Checkpoints: " + ", ".join(f"{n} = {portable(p)}" for n, p in cfg.candidates.items()), ""]
     return "\n".join(lines)
 
 
@@ -113,12 +153,16 @@ def select(cfg: SelectConfig) -> str:
         results[name] = run_benchmark(runs / name, bench, workers=cfg.workers, progress=not cfg.quiet)["results"]
         scores[name] = score(results[name], cfg.tasks)
     best = max(scores, key=lambda n: scores[n])
-    text = render(scores, results, cfg, best)
+    reference, *others = cfg.candidates
+    outcomes = {name: episode_successes(runs / name) for name in cfg.candidates}
+    pairs = {name: paired(outcomes[reference], outcomes[name]) for name in others}
+    text = render(scores, results, cfg, best, pairs)
     print(text)
     (runs / "selection.md").write_text(text)
     doc = {"chosen": best, "checkpoint": portable(cfg.candidates[best]), "seed": cfg.seed, "tasks": list(cfg.tasks),
            "episodes_per_task": cfg.episodes_per_task,
-           "scores": {n: {"success": s, "route_completion": r} for n, (s, r) in scores.items()}}
+           "scores": {n: {"success": s, "route_completion": r} for n, (s, r) in scores.items()},
+           "paired_against": reference, "paired": pairs}
     (runs / "selection.json").write_text(json.dumps(doc, indent=1) + "\n")
     if cfg.copy_best:
         Path(cfg.copy_best).parent.mkdir(parents=True, exist_ok=True)

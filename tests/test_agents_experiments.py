@@ -157,6 +157,10 @@ def test_select_checkpoint_chooses_the_candidate_that_drives(tmp_path, capsys, m
     doc = json.loads((runs / "selection.json").read_text())
     assert doc["chosen"] == "b_good" and doc["seed"] == 100 and doc["checkpoint"] == "~/good.txt"
     assert "b_good = ~/good.txt" in text and str(tmp_path) not in (runs / "selection.md").read_text()
+    # paired against the first candidate given: b_good passed both episodes a_bad failed
+    assert "Against `a_bad` on the same episodes" in text and "| b_good | 2 | 2 | 0 | 0.500 |" in text
+    assert doc["paired_against"] == "a_bad" and doc["paired"]["b_good"] == {"episodes": 2, "better": 2, "worse": 0,
+                                                                          "p": 0.5}
     assert (tmp_path / "chosen.txt").read_text() == "expert"
     assert main(argv) == 0 and "this run: 0 episodes" in capsys.readouterr().out
     with pytest.raises(SystemExit):

@@ -8,7 +8,7 @@ import pytest
 
 from vtg_gym.agent import agent_spec, available_agents, make_agent, register_agent
 from vtg_gym.benchmark.cli import main
-from vtg_gym.benchmark.metrics import aggregate, format_table, wilson_interval
+from vtg_gym.benchmark.metrics import aggregate, format_table, sign_test, wilson_interval
 from vtg_gym.benchmark.runner import BenchmarkConfig, BenchmarkError, run_benchmark
 from vtg_gym.benchmark.tasks import TASKS, parse_tasks, task_episodes
 from vtg_gym.expert import ExpertAgent
@@ -39,6 +39,17 @@ def test_episodes_12_per_weather_and_seeds_independent_of_the_rest():
     other = task_episodes("TrainingConditions-Empty", 60, seed=0)
     assert {e.spec.seed for e in eps}.isdisjoint({e.spec.seed for e in other})
     assert eps[0].spec.seed != task_episodes("NewVehicle-Empty", 60, seed=1)[0].spec.seed
+
+
+def test_sign_test_of_paired_episodes():
+    """Exact two-sided binomial tail: 5 to 0 is 2 / 32, 7 to 4 is 2 * 562 / 2048, even splits and no
+    differing episode say nothing (1.0), and the test is symmetric; negative counts are refused."""
+    assert sign_test(5, 0) == pytest.approx(0.0625) and sign_test(0, 5) == sign_test(5, 0)
+    assert sign_test(7, 4) == pytest.approx(2 * 562 / 2048)
+    assert sign_test(10, 0) == pytest.approx(2 / 1024)
+    assert sign_test(0, 0) == 1.0 and sign_test(3, 3) == 1.0 and sign_test(1, 0) == 1.0
+    with pytest.raises(ValueError, match="must be >= 0"):
+        sign_test(-1, 2)
 
 
 def test_wilson_interval_and_aggregate():

@@ -22,6 +22,20 @@ def wilson_interval(successes: int, n: int, z: float = 1.959964) -> tuple[float,
     return (max(0.0, centre - half), min(1.0, centre + half))
 
 
+def sign_test(better: int, worse: int) -> float:
+    """Two-sided exact sign test (McNemar's exact test) of two agents driven on the same episodes.
+
+    ``better`` and ``worse`` count the episodes that one agent succeeded on and the other failed, each
+    way round; episodes both passed or both failed say nothing about which is better. Returns the
+    probability, were both equally good, of a split at least this uneven (1.0 when none differ).
+    """
+    if better < 0 or worse < 0:
+        raise ValueError(f"episode counts must be >= 0, got better={better}, worse={worse}")
+    n = better + worse
+    tail = sum(math.comb(n, k) for k in range(min(better, worse) + 1)) / 2 ** n
+    return min(1.0, 2 * tail)
+
+
 def aggregate(rows: list[dict[str, Any]]) -> dict[str, Any]:
     """``{"success_rate", "episodes", "ci95", "route_completion", "collisions", "timeouts", ...}`` of one task."""
     n = len(rows)
