@@ -21,15 +21,14 @@ success several points apart is often a split like 7 to 4 (p = 0.55): noise, not
 
 from __future__ import annotations
 
-import csv
 import json
 import shutil
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from experiments.compare_runs import episode_successes, format_p, paired
 from experiments.paths import portable
-from vtg_gym.benchmark.metrics import sign_test
 from vtg_gym.benchmark.tasks import TASKS
 from vtg_gym.strict import json_object
 
@@ -92,25 +91,6 @@ def score(results: dict[str, dict], tasks: tuple[str, ...]) -> tuple[float, floa
     """(mean success rate, mean route completion) over ``tasks``: the order candidates are ranked by."""
     return (sum(results[t]["success_rate"] for t in tasks) / len(tasks),
             sum(results[t]["route_completion"] for t in tasks) / len(tasks))
-
-
-def episode_successes(run: Path) -> dict[tuple[str, str], bool]:
-    """(task, episode index) -> success, of the episodes a benchmark run wrote to its ``episodes.csv``."""
-    with open(run / "episodes.csv", newline="") as f:
-        return {(row["task"], row["index"]): row["success"] == "True" for row in csv.DictReader(f)}
-
-
-def paired(reference: dict[tuple[str, str], bool], other: dict[tuple[str, str], bool]) -> dict[str, float]:
-    """``other`` against ``reference`` on the episodes both drove: episodes, better, worse, sign-test p."""
-    shared = reference.keys() & other.keys()
-    better = sum(1 for k in shared if other[k] and not reference[k])
-    worse = sum(1 for k in shared if reference[k] and not other[k])
-    return {"episodes": len(shared), "better": better, "worse": worse, "p": sign_test(better, worse)}
-
-
-def format_p(p: float) -> str:
-    """A p-value to three decimals, or ``< 0.001``."""
-    return f"{p:.3f}" if p >= 0.001 else "< 0.001"
 
 
 def render_paired(pairs: dict[str, dict[str, float]], reference: str) -> list[str]:

@@ -120,6 +120,9 @@ def test_training_writes_checkpoints_logs_and_resumes_exactly():
     assert len(_rows(out_a / "log.csv")) == 2
     info = json.loads((out_a / "run.json").read_text())
     assert info["model"]["name"] == "vtgnet" and info["parameters"] > 0
+    # what --fast-cpu auto resolved to on this CPU is recorded: bfloat16 trunks train to other weights
+    from agents.train.config import native_bf16
+    assert info["resolved"] == {"device": "cpu", "fast_cpu_used": native_bf16()}
 
     # Interrupted mid-epoch (--max-steps), then resumed: the same weights as the uninterrupted run.
     stop_at = full.steps // 2 - 1

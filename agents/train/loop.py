@@ -161,8 +161,11 @@ def run_training(cfg: TrainConfig, model_cfg: Any | None = None, log: Callable[[
     device = resolve_device(cfg.device)
     if cfg.amp and device.type != "cuda":
         raise ValueError(f"--amp is mixed precision on CUDA; this run is on {device} (see --fast-cpu for the CPU)")
+    fast_cpu = cfg.use_fast_cpu and device.type == "cpu"
     for enc in (m for m in model.modules() if isinstance(m, FrameEncoder)):
-        enc.set_fast_cpu(cfg.use_fast_cpu and device.type == "cpu")
+        enc.set_fast_cpu(fast_cpu)
+    if device.type == "cpu":  # --fast-cpu auto depends on the CPU, and bfloat16 trunks train to other weights
+        log(f"CNN trunks in {'bfloat16 autocast' if fast_cpu else 'float32'} (--fast-cpu {cfg.fast_cpu})")
     if hasattr(task, "prepare"):
         task.prepare(model, data, log)  # on the CPU: the frozen-trunk cache is built once, then kept on disk
     model.to(device)
@@ -171,7 +174,7 @@ def run_training(cfg: TrainConfig, model_cfg: Any | None = None, log: Callable[[
     optimizer = torch.optim.Adam(model.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay, fused=True)
     if state["optimizer"] is not None:
         optimizer.load_state_dict(state["optimizer"])
-    _write_run_info(out, cfg, spec.name, model_cfg, model)
+    _write_run_info(out, cfg, spec.name, model_cfg, model, device, fast_cpu)
 
     epoch_log = CsvLog(out / "log.csv", EPOCH_FIELDS)
     step_log = CsvLog(out / "steps.csv", STEP_FIELDS)
@@ -360,9 +363,13 @@ def _result(out: Path, state: dict[str, Any]) -> TrainResult:
                        state["stop_reason"], list(state["history"]))
 
 
-def _write_run_info(out: Path, cfg: TrainConfig, name: str, model_cfg: Any, model: torch.nn.Module) -> None:
+def _write_run_info(out: Path, cfg: TrainConfig, name: str, model_cfg: Any, model: torch.nn.Module,
+                    device: torch.device, fast_cpu: bool) -> None:
+    """``run.json``: the configuration as given, and what it resolved to on this machine (``device``,
+    ``fast_cpu_used``: whether the trunks ran in bfloat16, which ``--fast-cpu auto`` decides by the CPU)."""
     info = {"train": as_dict(cfg), "model": {"name": name, "config": as_dict(model_cfg)},
-            "parameters": sum(p.numel() for p in model.parameters())}
+            "parameters": sum(p.numel() for p in model.parameters()),
+            "resolved": {"device": str(device), "fast_cpu_used": fast_cpu}}
     tmp = out / ".run.json.tmp"
     tmp.write_text(json.dumps(info, indent=2))
     os.replace(tmp, out / "run.json")
