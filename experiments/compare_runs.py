@@ -13,7 +13,9 @@ about +-12 points, so two rows several points apart are often a split like 34 to
 A run is any directory with the ``episodes.csv`` the benchmark writes: a run directory of
 ``python -m vtg_gym.benchmark`` or ``experiments.table4``'s ``RUNS/<agent>``, or a committed results
 directory such as ``experiments/results/table4/vtgnet``. Episodes are matched by (task, index) and
-must have the same episode seed in both runs: runs of different benchmark seeds are refused.
+must have the same episode seed in both runs: runs of different benchmark seeds are refused. Where
+one run has episodes the other lacks (an unfinished run, other tasks), only those both drove are
+compared, and the output says how many each has.
 """
 
 from __future__ import annotations
@@ -131,7 +133,14 @@ def compare_runs(cfg: CompareConfig) -> str:
     """Every run against the reference; returns (and writes to ``cfg.out``) the Markdown."""
     rows = {name: episode_rows(path) for name, path in cfg.runs.items()}
     reference, *others = rows
-    text = "\n".join(render(reference, name, compare(rows[reference], rows[name], name)) for name in others)
+    parts = []
+    for name in others:
+        table = compare(rows[reference], rows[name], name)
+        parts.append(render(reference, name, table))
+        if table[ALL]["episodes"] < max(len(rows[reference]), len(rows[name])):  # an unfinished run, other tasks
+            parts.append(f"Only the {table[ALL]['episodes']} episodes both drove are compared: {reference} has "
+                         f"{len(rows[reference])}, {name} {len(rows[name])}.\n")
+    text = "\n".join(parts)
     if cfg.out:
         Path(cfg.out).parent.mkdir(parents=True, exist_ok=True)
         Path(cfg.out).write_text(text)

@@ -39,6 +39,13 @@ def test_compare_runs_pairs_episodes_by_task_and_overall(tmp_path, capsys):
     assert "| **all** | 8 | 25.0 | 75.0 | 5 | 1 | 0.219 |" in text
     assert out.read_text() in text + "\n"
 
+    assert "Only the" not in text
+    partial = write_run(tmp_path / "partial", {k: v for k, v in new.items() if k[0] == empty})
+    assert main(["--run", f"old={a}", f"part={partial}"]) == 0
+    text = capsys.readouterr().out
+    assert "| **all** | 4 | 50.0 | 75.0 | 2 | 1 | 1.000 |" in text
+    assert "Only the 4 episodes both drove are compared: old has 8, part 4." in text
+
     other_seed = write_run(tmp_path / "c", new, seeds={(dyn, 2): 77})
     assert main(["--run", f"old={a}", f"c={other_seed}"]) == 2
     assert "drove another episode as TrainingConditions-Dynamic #2 (episode seed 77" in capsys.readouterr().err
