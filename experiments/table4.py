@@ -7,6 +7,9 @@ Each agent runs the full grid (6 tasks) with ``python -m vtg_gym.benchmark`` int
 are copied next to ``OUT/table4.md``: success % per task with 95% Wilson intervals, route completion
 and outcomes by class, the paper's rows (CARLA) for reference, and our VTGNet against the paper's row
 column by column. Learned agents use the released checkpoints unless ``--checkpoint NAME=PATH``.
+Where ``OUT`` already holds a row of the agent (the committed one, say), the new row is first paired
+with it episode by episode and the comparison printed (``experiments.compare_runs``): is it better, or
+only other episodes' luck?
 """
 
 from __future__ import annotations
@@ -18,6 +21,8 @@ import sys
 import time
 from pathlib import Path
 
+from experiments.compare_runs import compare, episode_rows
+from experiments.compare_runs import render as render_comparison
 from experiments.kept_rows import kept_rows, table_order
 from experiments.paths import portable
 from vtg_gym.benchmark.metrics import format_table
@@ -66,6 +71,18 @@ def add_wall_time(run_dir: Path, wall_s: float) -> float:
     return total
 
 
+def against_previous(previous: Path, run_dir: Path, label: str) -> str:
+    """The new row paired, episode by episode, with the row of ``label`` it replaces in OUT
+    (``experiments.compare_runs``); a line saying why not where there is none or it drove other episodes."""
+    if not (previous / "episodes.csv").is_file():
+        return f"{label}: no earlier row in {previous.parent} to compare with"
+    try:
+        table = compare(episode_rows(previous), episode_rows(run_dir), label)
+    except ValueError as e:
+        return f"{label}: not compared with the row it replaces ({e})"
+    return render_comparison(f"{label} before", f"{label} now", table)
+
+
 def run_row(label: str, cfg: BenchmarkConfig, runs: str | Path, out: Path, workers: int,
             progress: bool) -> tuple[dict, float, float]:
     """Run (or resume) one row's grid into ``RUNS/label``, copy its results.json and episodes.csv to
@@ -77,6 +94,7 @@ def run_row(label: str, cfg: BenchmarkConfig, runs: str | Path, out: Path, worke
     run = run_benchmark(run_dir, cfg, workers=workers, progress=progress)
     wall = time.perf_counter() - t0 if run["episodes_run"] else 0.0
     total = add_wall_time(run_dir, wall)
+    print(against_previous(out / label, run_dir, label))
     (out / label).mkdir(parents=True, exist_ok=True)
     for name in ("results.json", "episodes.csv"):
         shutil.copyfile(run_dir / name, out / label / name)

@@ -21,13 +21,28 @@ def test_table4_on_a_tiny_expert_run(tmp_path, capsys):
                      f"{100 * res[t]['ci95'][1]:.0f}]" for t in COLUMNS]
     for name, values in PAPER_TABLE4.items():
         assert f"| *{name} (paper, CARLA)* | " + " | ".join(f"*{v:.1f}*" for v in values) in text
-    # a rerun finds every episode done and writes the same table
+    assert "expert: no earlier row in" in capsys.readouterr().out
+    # a rerun finds every episode done, writes the same table, and pairs the row with the one it replaces
     assert main(["--agents", "expert", "--episodes-per-task", "1", "--workers", "1", "--runs", str(runs),
                  "--out", str(out), "--quiet"]) == 0
+    said = capsys.readouterr().out
+    assert "## expert now against expert before (the same episodes)" in said
+    assert "| **all** | 6 | 100.0 | 100.0 | 0 | 0 | 1.000 |" in said
     assert (out / "table4.md").read_text().split("Wall time")[0] == text.split("Wall time")[0]
     run = json.loads((out / "expert" / "run.json").read_text())  # the rerun ran nothing; the total stays
     assert run["wall_s_this_invocation"] == 0.0 and run["wall_s_total"] > 0
     assert float((runs / "expert" / "wall_s_total.txt").read_text()) == run["wall_s_total"]
+
+
+def test_a_row_of_other_episodes_is_not_compared(tmp_path):
+    """The row being replaced drove another seed's episodes: said, not paired, not an error."""
+    from experiments.table4 import against_previous
+
+    for name, seed in (("before", 1), ("now", 2)):
+        (tmp_path / name).mkdir()
+        (tmp_path / name / "episodes.csv").write_text(f"task,index,seed,success\nNewVehicle-Empty,0,{seed},True\n")
+    line = against_previous(tmp_path / "before", tmp_path / "now", "vtgnet")
+    assert line.startswith("vtgnet: not compared with the row it replaces (") and "episode seed 2" in line
 
 
 def test_bad_checkpoint_option(capsys):
