@@ -40,9 +40,14 @@ def episode_rows(run: Path) -> dict[tuple[str, str], dict[str, str]]:
         return {(row["task"], row["index"]): row for row in csv.DictReader(f)}
 
 
+def succeeded(row: dict[str, str]) -> bool:
+    """Whether the episode of an ``episodes.csv`` row reached the goal."""
+    return row["success"] == "True"
+
+
 def episode_successes(run: Path) -> dict[tuple[str, str], bool]:
     """(task, episode index) -> success, of the episodes a benchmark run wrote to its ``episodes.csv``."""
-    return {key: row["success"] == "True" for key, row in episode_rows(run).items()}
+    return {key: succeeded(row) for key, row in episode_rows(run).items()}
 
 
 def paired(reference: dict[tuple[str, str], bool], other: dict[tuple[str, str], bool]) -> dict[str, float]:
@@ -77,12 +82,12 @@ def compare(reference: dict[tuple[str, str], dict[str, str]], other: dict[tuple[
             name: str) -> dict[str, dict[str, float]]:
     """Task (and ``ALL``) -> episodes, reference and other success rates, better, worse, p."""
     shared = shared_episodes(reference, other, name)
-    tasks = list(dict.fromkeys(task for task, _ in shared))
+    ref_ok = {k: succeeded(reference[k]) for k in shared}
+    oth_ok = {k: succeeded(other[k]) for k in shared}
     table = {}
-    for task in tasks + [ALL]:
+    for task in list(dict.fromkeys(task for task, _ in shared)) + [ALL]:
         keys = [k for k in shared if task in (ALL, k[0])]
-        ref = {k: reference[k]["success"] == "True" for k in keys}
-        oth = {k: other[k]["success"] == "True" for k in keys}
+        ref, oth = {k: ref_ok[k] for k in keys}, {k: oth_ok[k] for k in keys}
         table[task] = {"reference_success": sum(ref.values()) / len(keys),
                        "success": sum(oth.values()) / len(keys), **paired(ref, oth)}
     return table
