@@ -16,13 +16,12 @@ collisions whose plan asked for less than half the current speed, or whose track
 from __future__ import annotations
 
 import json
-import sys
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from experiments.result_files import write_results
+from experiments.result_files import report_main
 
 
 @dataclass
@@ -101,19 +100,8 @@ def to_markdown(result: dict, cfg: CollisionResponseConfig) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    from agents.dataclass_cli import parse
-
-    try:
-        cfg = parse(CollisionResponseConfig, argv, prog="python -m experiments.collision_response")
-        result = {Path(r).name: summarise(Path(r), cfg.window, cfg.brake) for r in cfg.run}
-    except ValueError as e:
-        print(f"error: {e}", file=sys.stderr)
-        return 2
-    text = to_markdown(result, cfg)
-    print(text)
-    if cfg.out:
-        write_results(cfg.out, "collision_response", text, result)
-    return 0
+    return report_main(CollisionResponseConfig, argv, "python -m experiments.collision_response", "collision_response",
+                       lambda cfg: {Path(r).name: summarise(Path(r), cfg.window, cfg.brake) for r in cfg.run}, to_markdown)
 
 
 if __name__ == "__main__":

@@ -13,7 +13,10 @@ about +-12 points, so two rows several points apart are often a split like 34 to
 A run is any directory with the ``episodes.csv`` the benchmark writes: a run directory of
 ``python -m vtg_gym.benchmark`` or ``experiments.table4``'s ``RUNS/<agent>``, or a committed results
 directory such as ``experiments/results/table4/vtgnet``. Episodes are matched by (task, index) and
-must have the same episode seed in both runs: runs of different benchmark seeds are refused. Where
+must have the same episode seed and weather (town, vehicle, traffic) in both runs: runs of different
+benchmark seeds are refused, and so are runs of a different ``--episodes-per-task``, which spreads a
+task's episodes over the weathers differently (episode 4 of a 20-episode task drives in the second
+weather, of a 60-episode task in the first). Where
 one run has episodes the other lacks (an unfinished run, other tasks), only those both drove are
 compared, and the output says how many each has.
 """
@@ -29,6 +32,8 @@ from vtg_gym.benchmark.metrics import sign_test
 
 #: The comparison row over every task both runs drove.
 ALL = "all"
+#: The ``episodes.csv`` columns besides the seed that make an episode: paired episodes must agree on each.
+CONDITIONS = ("weather", "town", "vehicle", "traffic")
 
 
 def episode_rows(run: Path) -> dict[tuple[str, str], dict[str, str]]:
@@ -63,6 +68,22 @@ def format_p(p: float) -> str:
     return f"{p:.3f}" if p >= 0.001 else "< 0.001"
 
 
+def check_same_episode(reference: dict, other: dict, who: str, what: str) -> None:
+    """ValueError unless two records of one (task, index), each an ``episodes.csv`` row or an episode
+    file's document, have the same episode seed and conditions (``CONDITIONS``, where both have them)."""
+    a, b = reference.get("seed"), other.get("seed")
+    if str(a) != str(b):
+        raise ValueError(f"{who} drove another episode as {what} (episode seed {b}, the reference's {a}): compare "
+                         "runs of the same benchmark seed")
+    for field in CONDITIONS:
+        a, b = reference.get(field), other.get(field)
+        if a is not None and b is not None and str(a) != str(b):
+            hint = (" (a task's episodes are spread over the five weathers by --episodes-per-task, so episode i of "
+                    "a 20-episode run is not episode i of a 60-episode one): compare runs of the same "
+                    "--episodes-per-task" if field == "weather" else ": compare runs of the same benchmark options")
+            raise ValueError(f"{who} drove {what} in another {field} ({b}, the reference's {a}){hint}")
+
+
 def shared_episodes(reference: dict[tuple[str, str], dict[str, str]],
                     other: dict[tuple[str, str], dict[str, str]], name: str) -> list[tuple[str, str]]:
     """The (task, index) keys both runs drove, in the reference's order; ValueError where an episode's
@@ -71,10 +92,7 @@ def shared_episodes(reference: dict[tuple[str, str], dict[str, str]],
     if not shared:
         raise ValueError(f"run {name!r} shares no (task, episode index) with the reference")
     for key in shared:
-        a, b = reference[key].get("seed"), other[key].get("seed")
-        if a != b:
-            raise ValueError(f"run {name!r} drove another episode as {key[0]} #{key[1]} (episode seed {b}, "
-                             f"the reference's {a}): compare runs of the same benchmark seed")
+        check_same_episode(reference[key], other[key], f"run {name!r}", f"{key[0]} #{key[1]}")
     return shared
 
 

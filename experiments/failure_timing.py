@@ -17,16 +17,13 @@ after it. The benchmark traces the perturbation flag at every step (``trace.nois
 
 from __future__ import annotations
 
-import json
-import sys
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from experiments.result_files import write_results
-
-FAILURES = ("collision", "off_route", "timeout")
+from experiments.benchmark_traces import failure_class, is_failure, load_episodes, named_runs
+from experiments.result_files import report_main
 
 
 @dataclass
@@ -75,21 +72,6 @@ def step_bins(time_s: np.ndarray, noise: np.ndarray, edges: tuple[float, ...]) -
     return bins
 
 
-def _episodes(run: Path, task: str) -> list[dict]:
-    files = sorted(run.glob("episodes/*/ep_*.json"))
-    if not files:
-        raise ValueError(f"{run} holds no episodes/<task>/ep_*.json: not a benchmark directory")
-    eps = [json.loads(f.read_text()) for f in files]
-    eps = [ep for ep in eps if task in ep["task"]]
-    if not eps:
-        raise ValueError(f"{run} has no episode of a task containing {task!r}")
-    missing = [f"{ep['task']}/{ep['index']}" for ep in eps if "noise" not in ep.get("trace", {})]
-    if missing:
-        raise ValueError(f"{run}: episodes {missing[:3]} have no noise trace: rerun them with this version of "
-                         "python -m vtg_gym.benchmark")
-    return eps
-
-
 def summarise(run: Path, edges: tuple[float, ...], task: str = "") -> dict:
     """One run: failures and driving steps per bin, their shares, and the median speed at failure."""
     names = bin_names(edges)
@@ -97,15 +79,14 @@ def summarise(run: Path, edges: tuple[float, ...], task: str = "") -> dict:
     step_counts = np.zeros(len(names), int)
     by_outcome: dict[str, list[int]] = {}
     speeds = []
-    eps = _episodes(run, task)
+    eps = load_episodes(run, task, needs=("noise",))
     for ep in eps:
         tr = ep["trace"]
         bins = step_bins(np.asarray(tr["time_s"], float), np.asarray(tr["noise"], bool), edges)
         step_counts += np.bincount(bins, minlength=len(names))
-        if not ep["success"] and ep["outcome"] in FAILURES:
+        if is_failure(ep):
             fail_counts[bins[-1]] += 1
-            key = ep["collision"] if ep["outcome"] == "collision" else ep["outcome"]
-            by_outcome.setdefault(key, [0] * len(names))[bins[-1]] += 1
+            by_outcome.setdefault(failure_class(ep), [0] * len(names))[bins[-1]] += 1
             speeds.append(float(tr["speed"][-1]))
     n_fail, n_steps = int(fail_counts.sum()), int(step_counts.sum())
     return {"episodes": len(eps), "failures": n_fail, "bins": names,
@@ -136,23 +117,8 @@ def to_markdown(result: dict, cfg: FailureTimingConfig) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    from agents.dataclass_cli import parse
-
-    try:
-        cfg = parse(FailureTimingConfig, argv, prog="python -m experiments.failure_timing")
-        runs = [r.split("=", 1) if "=" in r else (Path(r).name, r) for r in cfg.run]
-        names = [name for name, _ in runs]
-        if len(set(names)) != len(names):
-            raise ValueError(f"--run needs distinct names (give NAME=DIR), got {names}")
-        result = {name: summarise(Path(d), cfg.edges, cfg.task) for name, d in runs}
-    except ValueError as e:
-        print(f"error: {e}", file=sys.stderr)
-        return 2
-    text = to_markdown(result, cfg)
-    print(text)
-    if cfg.out:
-        write_results(cfg.out, "failure_timing", text, result)
-    return 0
+    return report_main(FailureTimingConfig, argv, "python -m experiments.failure_timing", "failure_timing",
+                       lambda cfg: {name: summarise(d, cfg.edges, cfg.task) for name, d in named_runs(cfg.run)}, to_markdown)
 
 
 if __name__ == "__main__":

@@ -16,7 +16,8 @@
    speed, against where the failures' last 2 s fall. ``--signals``: the same trade-off for other traced
    signals (``SIGNALS``: the near-term lateral sigma, the plan's jump between steps), at quantiles of
    each over the run's own successful driving.
-4. **Safe-stop** (``--safe-stop-run``: the same episodes with ``--agent-kwargs '{"safe_stop_sigma_m": T}'``):
+4. **Safe-stop** (``--safe-stop-run``: the same episodes with ``--agent-kwargs '{"safe_stop_sigma_m": T}'``,
+   i.e. the same benchmark seed and ``--episodes-per-task``; a run of other weathers is refused):
    failures prevented (failed without, succeeded with) and the episodes it turned into timeouts.
 
 Writes ``OUT/uncertainty.md`` and ``OUT/uncertainty.json``; ``--threshold`` skips step 1.
@@ -32,6 +33,7 @@ from pathlib import Path
 import numpy as np
 
 from agents.data.splits import EVAL_SPLITS
+from experiments.compare_runs import check_same_episode
 from experiments.paths import portable
 from vtg_gym.outcome import CRASHES, Outcome
 
@@ -205,7 +207,13 @@ def sigma_by_speed(eps: dict[str, dict], threshold: float, window_s: float = 2.0
 
 
 def safe_stop_effect(base: dict[str, dict], stop: dict[str, dict]) -> dict:
+    """The safe-stop run against the run without it, on the episodes both drove (which must be the same
+    episodes: the same seed and weather, i.e. the same benchmark seed and --episodes-per-task)."""
     common = sorted(set(base) & set(stop))
+    if not common:
+        raise ValueError("the safe-stop run shares no episode (task, index) with --run")
+    for k in common:
+        check_same_episode(base[k], stop[k], "the safe-stop run", k)
     prevented = [k for k in common if base[k]["outcome"] in FAILURES and stop[k]["outcome"] == Outcome.SUCCESS]
     new_timeouts = [k for k in common if base[k]["outcome"] != Outcome.TIMEOUT and stop[k]["outcome"] == Outcome.TIMEOUT]
     lost = [k for k in common if base[k]["outcome"] == Outcome.SUCCESS and stop[k]["outcome"] != Outcome.SUCCESS]

@@ -118,9 +118,14 @@ def test_benchmark_run_results_and_resume(tmp_path, capsys):
     # AddNoise in the benchmark: a perturbation every 5 s (75 steps at 15 Hz), the first at 5 s. The trace
     # holds the info the agent saw before each step, so step i's noise is at trace index i + 1.
     for path in sorted((out / "episodes").rglob("*.json")):
-        noise = np.array(json.loads(path.read_text())["trace"]["noise"])
+        trace = json.loads(path.read_text())["trace"]
+        noise = np.array(trace["noise"])
         onsets = np.flatnonzero(np.diff(np.concatenate([[0], noise.astype(int)])) == 1) - 1
         assert len(onsets) >= 2 and list(onsets) == [75 * (k + 1) for k in range(len(onsets))], onsets
+        # the command and the lane offset the agent drove with, at every step; the expert holds its lane
+        offset = np.abs(trace["lane_offset_m"])
+        assert len(trace["command"]) == len(offset) == len(noise) and set(trace["command"]) <= {0, 1, 2}
+        assert np.median(offset) < 0.3 and offset.max() > 0.05, (np.median(offset), offset.max())
     again = run_benchmark(out, cfg, workers=1, progress=False)
     assert again["episodes_run"] == 0 and again["results"] == run["results"]  # never run twice
     with pytest.raises(BenchmarkError, match="other options"):

@@ -9,16 +9,17 @@ import pytest
 from experiments.compare_runs import main
 
 
-def write_run(path, outcomes, seeds=None):
+def write_run(path, outcomes, seeds=None, weathers=None):
     """A run directory whose episodes.csv holds ``outcomes``: {(task, index): success}."""
     path.mkdir(parents=True)
     with open(path / "episodes.csv", "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=["task", "index", "seed", "outcome", "success"])
+        w = csv.DictWriter(f, fieldnames=["task", "index", "seed", "weather", "outcome", "success"])
         w.writeheader()
         for (task, index), ok in outcomes.items():
             seed = (seeds or {}).get((task, index), 1000 + index)
-            w.writerow({"task": task, "index": index, "seed": seed, "outcome": "success" if ok else "timeout",
-                        "success": ok})
+            weather = (weathers or {}).get((task, index), "clear_day")
+            w.writerow({"task": task, "index": index, "seed": seed, "weather": weather,
+                        "outcome": "success" if ok else "timeout", "success": ok})
     return path
 
 
@@ -49,6 +50,11 @@ def test_compare_runs_pairs_episodes_by_task_and_overall(tmp_path, capsys):
     other_seed = write_run(tmp_path / "c", new, seeds={(dyn, 2): 77})
     assert main(["--run", f"old={a}", f"c={other_seed}"]) == 2
     assert "drove another episode as TrainingConditions-Dynamic #2 (episode seed 77" in capsys.readouterr().err
+    # the same seeds, fewer episodes per task: episode 1 drives in the second weather, not the first
+    fewer = write_run(tmp_path / "fewer", new, weathers={(empty, 1): "clear_sunset"})
+    assert main(["--run", f"old={a}", f"fewer={fewer}"]) == 2
+    assert ("drove TrainingConditions-Empty #1 in another weather (clear_sunset, the reference's clear_day)"
+            in capsys.readouterr().err)
     (tmp_path / "nothing").mkdir()
     assert main(["--run", f"old={a}", f"x={tmp_path / 'nothing'}"]) == 2
     assert "holds no episodes.csv" in capsys.readouterr().err

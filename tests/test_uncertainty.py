@@ -43,6 +43,12 @@ def test_capture_counts_flags_before_failures_and_alarms_per_km():
     stop = dict(eps, **{"A/0000": _episode("A", 0, "success", [0.1] * 3), "A/0002": _episode("A", 2, "timeout", [0.1])})
     s = safe_stop_effect(eps, stop)
     assert (s["failures_prevented"], s["new_timeouts"], s["successes_lost"]) == (1, 1, 1)
+    # a safe-stop run of another --episodes-per-task drove other weathers under the same indices: refused
+    for ep in eps.values():
+        ep.update(seed=7, weather="clear_day")
+    stop = {k: dict(v, weather="clear_sunset" if k == "A/0003" else "clear_day") for k, v in eps.items()}
+    with pytest.raises(ValueError, match=r"drove A/0003 in another weather \(clear_sunset, the reference's clear_day"):
+        safe_stop_effect(eps, stop)
 
 
 def test_normal_window_rate_and_the_threshold_sweep():

@@ -4,8 +4,10 @@ Layout of ``--out``::
 
     OUT/benchmark.json                   the run's options (agent, seed, episodes, noise...)
     OUT/episodes/<task>/ep_0007.json     one finished episode (written atomically), with its per-step
-                                         ``trace``: time, route progress, speed, noise flag and what the
-                                         agent reports by ``signals()`` (e.g. VTGNet's uncertainty)
+                                         ``trace``: time, route progress, speed, noise flag, the command
+                                         (0 left, 1 right, 2 straight), the lane offset [m, left
+                                         positive] and what the agent reports by ``signals()``
+                                         (e.g. VTGNet's uncertainty)
     OUT/results.json                     per-task aggregates (see ``metrics.aggregate``)
     OUT/episodes.csv                     one row per finished episode
 
@@ -153,7 +155,8 @@ def run_episode(ep: BenchmarkEpisode, setup: tuple[str, BenchmarkConfig, str, Re
         recorder.frame(env, obs, info, agent)
     steps = 0
     signals = getattr(agent, "signals", None)  # per-step numbers an agent reports (e.g. its uncertainty)
-    trace: dict[str, list] = {"time_s": [], "route_progress_m": [], "speed": [], "noise": []}
+    trace: dict[str, list] = {"time_s": [], "route_progress_m": [], "speed": [], "noise": [], "command": [],
+                              "lane_offset_m": []}
     while True:
         action = agent.act(obs, info)
         for key, value in ({**(signals() if signals else {})}).items():
@@ -162,6 +165,8 @@ def run_episode(ep: BenchmarkEpisode, setup: tuple[str, BenchmarkConfig, str, Re
         trace["route_progress_m"].append(round(float(info["route_progress_m"]), 2))
         trace["speed"].append(round(float(info["speed"]), 2))
         trace["noise"].append(bool(info.get("noise_active", False)))
+        trace["command"].append(int(info["command"]))
+        trace["lane_offset_m"].append(round(float(info["lane_offset_m"]), 2))
         obs, _, terminated, truncated, info = env.step(action)
         steps += 1
         if recorder is not None:
