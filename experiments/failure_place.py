@@ -16,7 +16,8 @@ where it ended:
 Beside each part's share of the failures it prints that part's share of the route driven (metres of
 route progress, successes included) and its failures per km, so a part that holds far more of the
 failures than of the driving is where the agent fails; and the median speed of the driving in each
-part (set an agent's against the expert's on the same episodes). The second table reads the lane offset of
+part (set an agent's against the expert's on the same episodes; it is over steps, so an episode that
+stands still until its timeout weighs in with every one of its steps). The second table reads the lane offset of
 each failure ``--lookback-s`` seconds before it ended and at the end, against the offset of all the
 driving: a failure that comes after a slow drift has a large offset seconds before; a sudden one
 does not.

@@ -280,7 +280,8 @@ def render(doc: dict) -> str:
     if "safe_stop" in doc:
         s = doc["safe_stop"]
         lines += [f"## Safe-stop at sigma > {doc['threshold_m']:.3f} m (`{doc['safe_stop_run']}`)", "",
-                  f"The {s['episodes']} episodes both runs hold (same seeds, same routes).", "",
+                  f"Against `{doc.get('safe_stop_base', doc['run'])}` without it, on the {s['episodes']} episodes "
+                  "both runs hold (the same seeds, weathers and routes).", "",
                   "| | without | with |", "|---|---|---|",
                   f"| successes | {s['success_without']} | {s['success_with']} |",
                   f"| failures (collision, off route) | {s['failures_without']} | {s['failures_with']} |", "",
@@ -300,6 +301,10 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--quantile", type=float, default=0.99, help="validation quantile of sigma for the threshold")
     p.add_argument("--run", required=True, help="benchmark run directory of VTGNet")
     p.add_argument("--safe-stop-run", default="", help="benchmark run of the same episodes with the safe-stop")
+    p.add_argument("--safe-stop-base", default="",
+                   help="the run without the safe-stop to set it against ('' = --run); it must drive the same "
+                        "episodes, i.e. the same --seed and --episodes-per-task (e.g. a 20-episode run beside a "
+                        "60-episode --run)")
     p.add_argument("--window-s", type=float, default=2.0, help="how long before a failure a flag counts [s]")
     p.add_argument("--signals", nargs="*", default=[], choices=sorted(SIGNALS),
                    help="traced signals whose trade-off on the run to add (e.g. sigma_lat_m plan_jump_m)")
@@ -330,7 +335,9 @@ def main(argv: list[str] | None = None) -> int:
         doc["by_speed"] = sigma_by_speed(base, doc["threshold_m"], args.window_s)
         if args.safe_stop_run:
             doc["safe_stop_run"] = portable(args.safe_stop_run)
-            doc["safe_stop"] = safe_stop_effect(base, load_episodes(args.safe_stop_run))
+            without = load_episodes(args.safe_stop_base) if args.safe_stop_base else base
+            doc["safe_stop_base"] = portable(args.safe_stop_base or args.run)
+            doc["safe_stop"] = safe_stop_effect(without, load_episodes(args.safe_stop_run))
     except ValueError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2

@@ -133,6 +133,37 @@ def test_commit_stop_brakes_a_hedged_stop_at_its_deceleration():
             gains_for(car, bad)
 
 
+def arc_plan(radius_m, v=10.0, straight_m=0.0):
+    """A plan at v m/s: straight ahead for straight_m, then a left arc of radius_m (x right, y forward)."""
+    d = v * TRAJECTORY_DT_S * np.arange(1, 23)
+    on_arc = np.maximum(d - straight_m, 0.0) / radius_m
+    x = np.where(d < straight_m, 0.0, -radius_m * (1 - np.cos(on_arc)))
+    y = np.where(d < straight_m, d, straight_m + radius_m * np.sin(on_arc))
+    return np.stack([x, y, np.full(22, v)], 1)
+
+
+def test_bend_limit_caps_the_target_at_the_plans_lateral_acceleration():
+    """On a 20 m arc at 2 m/s^2 the bend's speed is sqrt(2 * 20) = 6.3 m/s, from the middle of the plan's
+    first step (0.67 m ahead at 10 m/s) on; a bend 15 m ahead may be entered faster, by as much as
+    braking at 2.5 m/s^2 over those 15 m loses; a straight plan and the default gains are not limited."""
+    car = VEHICLES["car"]
+    on = TrajectoryTracker(car, gains_for(car, {"max_lateral_accel_m_s2": 2.0}))
+    first = 10.0 * TRAJECTORY_DT_S / 2
+    assert on.curve_speed(arc_plan(20.0)) == pytest.approx(math.sqrt(40.0 + 2 * 2.5 * first), rel=0.01)
+    ahead = on.curve_speed(arc_plan(20.0, straight_m=15.0))
+    assert ahead == pytest.approx(math.sqrt(40.0 + 2 * 2.5 * 15.0), rel=0.05)
+    assert on.curve_speed(arc_plan(1e6)) > 50.0 and TrajectoryTracker(car).curve_speed(arc_plan(20.0)) == math.inf
+    assert on.curve_speed(np.zeros((22, 3))) == math.inf  # standing still: no heading, no bend
+    tight = on.curve_speed(arc_plan(2.0, v=3.0))  # a hairpin is not taken below min_curve_speed_m_s
+    assert tight == pytest.approx(on.gains.min_curve_speed_m_s, rel=0.05)
+    default, capped = TrajectoryTracker(car).act(arc_plan(20.0), 10.0), on.act(arc_plan(20.0), 10.0)
+    assert default[2] == 0.0 and capped[2] > 0.1 and capped[1] == 0.0 and capped[0] == pytest.approx(default[0])
+    for bad in ({"max_lateral_accel_m_s2": 0.0}, {"curve_window_m": 0.0}, {"curve_decel_m_s2": float("inf")},
+                {"min_curve_speed_m_s": -1.0}):
+        with pytest.raises(ValueError, match=next(iter(bad))):
+            gains_for(car, bad)
+
+
 def test_tracker_overrides_are_checked_by_name_and_value():
     with pytest.raises(ValueError, match="unknown tracker gains \\['profile_brake'\\]"):
         gains_for(VEHICLES["car"], {"profile_brake": 1.0})

@@ -88,6 +88,19 @@ def test_cli_on_a_run_directory(tmp_path):
     assert doc["capture"]["flagged"] == 1 and doc["capture"]["false_alarms"] == 0
     assert "the paper: 80%" in (tmp_path / "out" / "uncertainty.md").read_text()
     assert main(["--run", str(tmp_path / "run"), "--out", str(tmp_path / "o2")]) == 2  # no threshold, no data
+    # the safe-stop run set against a base run of its own episodes (--safe-stop-base), not against --run
+    for name, outcome in (("base", "collision"), ("stop", "success")):
+        path = tmp_path / name / "episodes" / "A" / "ep_0000.json"
+        path.parent.mkdir(parents=True)
+        path.write_text(json.dumps(dict(_episode("A", 0, outcome, [0.1, 0.2], collision="static"), weather="wet_noon")))
+    argv = ["--run", str(tmp_path / "run"), "--threshold", "0.5", "--safe-stop-run", str(tmp_path / "stop")]
+    assert main(argv + ["--safe-stop-base", str(tmp_path / "base"), "--out", str(tmp_path / "o3")]) == 0
+    s = json.loads((tmp_path / "o3" / "uncertainty.json").read_text())["safe_stop"]
+    assert (s["episodes"], s["failures_prevented"], s["successes_lost"]) == (1, 1, 0)
+    assert "without it, on the 1 episodes both runs hold" in (tmp_path / "o3" / "uncertainty.md").read_text()
+    (tmp_path / "run" / "episodes" / "A" / "ep_0000.json").write_text(json.dumps(dict(
+        _episode("A", 0, "collision", [0.1, 0.9], collision="vehicle"), weather="clear_day")))
+    assert main(argv + ["--out", str(tmp_path / "o4")]) == 2  # --run drove episode 0 in another weather
 
 
 def test_safe_stop_brakes_while_the_plan_is_uncertain():

@@ -20,6 +20,9 @@ braking) from its spec and its gains from ``TRACKER_GAINS``.
   ``(v^2 - v_i^2) / (2 s_i)``, to be at the plan's speed where the plan says, not only its stops.
 * Committing (``commit_stop_end_speed_m_s``, off unless set): a plan that ends nearly at rest is driven
   as a stop, braking at ``commit_stop_decel_m_s2`` at least (a learned plan hedges its stops).
+* Bends (``max_lateral_accel_m_s2``, off unless set): the target never exceeds the speed from which
+  every bend of the plan's own path can be taken at ``sqrt(a_lat / curvature)`` by braking at
+  ``curve_decel_m_s2`` before it, the expert's rule for the route's curves applied to the plan.
 
 A trajectory is 22 points (x right [m], y forward [m], v [m/s]) in the body frame at the current step,
 ``TRAJECTORY_DT_S`` apart (2 control steps at 15 Hz), as VTGNet predicts them. Its origin is the
@@ -79,6 +82,14 @@ class TrackerGains:
         below 2 m/s in 49.8% of the moving samples where the expert's stops, and in 2.9% of those where
         it drives on (``experiments.stop_response --plan-stop-speed 2``) [m/s].
     commit_stop_decel_m_s2: the least deceleration of such a committed stop [m/s^2].
+    max_lateral_accel_m_s2: limit the target speed in the plan's bends to ``sqrt(a_lat / curvature)``
+        (inf: off; the expert drives the route's curves at 2.0). The released VTGNet takes left turns
+        at a median 7.6 m/s where the expert takes them at 5.7 (TrainingConditions-Empty and the other
+        Empty tasks, ``experiments.failure_place``), and half its failures there come in the 3 s after
+        a turn [m/s^2].
+    curve_window_m: the plan's curvature is its heading change over this much of its path [m].
+    curve_decel_m_s2: the braking that reaches a bend's speed from the current one [m/s^2].
+    min_curve_speed_m_s: no bend limits the target below this [m/s].
     """
 
     lookahead_min_m: float = 3.0
@@ -98,6 +109,10 @@ class TrackerGains:
     urgent_slowdown_m_s: float = math.inf
     commit_stop_end_speed_m_s: float = 0.0
     commit_stop_decel_m_s2: float = 4.0
+    max_lateral_accel_m_s2: float = math.inf
+    curve_window_m: float = 3.0
+    curve_decel_m_s2: float = 2.5
+    min_curve_speed_m_s: float = 12.0 / 3.6
 
     def __post_init__(self) -> None:
         if not self.profile_decel_min_m_s2 >= 0:
@@ -108,6 +123,13 @@ class TrackerGains:
             raise ValueError(f"commit_stop_end_speed_m_s must be >= 0 and finite (0: off), got {self.commit_stop_end_speed_m_s}")
         if not 0 < self.commit_stop_decel_m_s2 < math.inf:
             raise ValueError(f"commit_stop_decel_m_s2 must be > 0 and finite, got {self.commit_stop_decel_m_s2}")
+        if not self.max_lateral_accel_m_s2 > 0:
+            raise ValueError(f"max_lateral_accel_m_s2 must be > 0 (inf: off), got {self.max_lateral_accel_m_s2}")
+        for name in ("curve_window_m", "curve_decel_m_s2"):
+            if not 0 < getattr(self, name) < math.inf:
+                raise ValueError(f"{name} must be > 0 and finite, got {getattr(self, name)}")
+        if not 0 <= self.min_curve_speed_m_s < math.inf:
+            raise ValueError(f"min_curve_speed_m_s must be >= 0 and finite, got {self.min_curve_speed_m_s}")
 
     def commits_stop(self, trajectory: np.ndarray, speed: float) -> bool:
         """Whether a plan ending slower than ``commit_stop_end_speed_m_s`` is driven as a stop at ``speed`` [m/s]."""
@@ -220,6 +242,32 @@ class TrajectoryTracker:
         v = float(np.interp(preview, t, np.asarray(trajectory, dtype=float)[:, 2]))
         return min(max(v, 0.0), g.max_speed_m_s)
 
+    def curve_speed(self, trajectory: np.ndarray) -> float:
+        """The highest speed [m/s] from which every bend of the plan's path (its heading change over
+        ``curve_window_m``) can be reached at ``sqrt(max_lateral_accel / curvature)``, not below
+        ``min_curve_speed_m_s``, braking at ``curve_decel_m_s2`` (inf: off, or no bend that limits)."""
+        g = self.gains
+        if not math.isfinite(g.max_lateral_accel_m_s2):
+            return math.inf
+        pts = np.vstack([[0.0, 0.0], np.asarray(trajectory, dtype=float)[:, :2]])
+        seg = np.diff(pts, axis=0)
+        length = np.linalg.norm(seg, axis=1)
+        keep = length > 1e-3  # points where the plan stands still have no heading
+        if keep.sum() < 2:
+            return math.inf
+        seg, length = seg[keep], length[keep]
+        heading = np.unwrap(np.arctan2(-seg[:, 0], seg[:, 1]))  # left positive, 0 straight ahead
+        mid = np.cumsum(length) - length / 2  # arc length at each segment's middle
+        ahead = np.searchsorted(mid, mid + g.curve_window_m)
+        has = ahead < len(mid)
+        if not has.any():
+            return math.inf
+        i, j = np.flatnonzero(has), ahead[has]
+        curvature = np.abs(heading[j] - heading[i]) / (mid[j] - mid[i])
+        v_bend = np.maximum(np.sqrt(g.max_lateral_accel_m_s2 / np.maximum(curvature, 1e-6)), g.min_curve_speed_m_s)
+        distance = np.maximum(mid[i] + g.plan_origin_m, 0.0)  # from this vehicle's origin to the bend's start
+        return float(np.min(np.sqrt(v_bend ** 2 + 2.0 * g.curve_decel_m_s2 * distance)))
+
     def stop_distance(self, trajectory: np.ndarray) -> float:
         """Distance along the plan [m] to where it comes to a stop and stays: its first point slower than
         ``stop_speed_m_s`` from which it moves less than 0.5 m more (inf: no stop; a plan that starts
@@ -252,6 +300,7 @@ class TrajectoryTracker:
             slowest = max(float(trajectory[:, 2].min()), 0.0)
             if speed - slowest > self.gains.urgent_slowdown_m_s:
                 target = min(target, slowest)
+        target = min(target, self.curve_speed(trajectory))
         committed = self.gains.commits_stop(trajectory, speed)
         if committed:  # the speed a steady commit_stop_decel_m_s2 reaches speed_preview_s ahead
             target = min(target, max(speed - self.gains.commit_stop_decel_m_s2 * self.gains.speed_preview_s, 0.0))
