@@ -7,7 +7,8 @@ car drift off the lane centre before it, or leave it at once?
 The benchmark traces, at every step, the command the agent drove with (``trace.command``) and the
 car's distance from the route's centre line (``trace.lane_offset_m``, left positive). For every run
 this tool puts each failed episode (collision, leaving the route, timeout) in the part of the route
-where it ended:
+where it ended (``vtg_gym.routing.route_parts``, the definition ``agents.train --turn-oversample``
+trains harder on):
 
 - ``left`` / ``right``: under a turn command (from 20 m before the junction to its end);
 - ``after turn``: under ``straight`` within ``--after-turn-s`` of a turn command ending;
@@ -32,9 +33,7 @@ import numpy as np
 
 from experiments.benchmark_traces import failure_class, is_failure, load_episodes, named_runs
 from experiments.result_files import report_main
-from vtg_gym.routing.command import Command
-
-PARTS = ("left", "right", "after turn", "straight")
+from vtg_gym.routing.route_parts import AFTER_TURN_S, PARTS, step_parts
 
 
 @dataclass
@@ -46,7 +45,7 @@ class FailurePlaceConfig:
     (named by its last part) or NAME=DIR."""
     task: str = ""
     """Only the tasks whose name contains this ('' = every task; e.g. Empty or Dynamic)."""
-    after_turn_s: float = 3.0
+    after_turn_s: float = AFTER_TURN_S
     """Seconds of ``straight`` after a turn command ended that still count as leaving the turn [s]."""
     lookback_s: tuple[float, ...] = (3.0, 1.0)
     """Seconds before each failure's end at which its lane offset is read [s], each positive."""
@@ -62,21 +61,6 @@ class FailurePlaceConfig:
             raise ValueError(f"--lookback-s must be positive [s], got {list(self.lookback_s)}")
 
 
-def step_parts(time_s: np.ndarray, command: np.ndarray, after_turn_s: float) -> np.ndarray:
-    """The part (an index into ``PARTS``) of every step: its turn command, else ``after turn`` within
-    ``after_turn_s`` of the last turn command, else ``straight``."""
-    parts = np.full(len(time_s), PARTS.index("straight"))
-    parts[command == Command.LEFT] = PARTS.index("left")
-    parts[command == Command.RIGHT] = PARTS.index("right")
-    last_turn = -np.inf
-    for i in range(len(time_s)):
-        if command[i] != Command.STRAIGHT:
-            last_turn = time_s[i]
-        elif time_s[i] - last_turn <= after_turn_s:
-            parts[i] = PARTS.index("after turn")
-    return parts
-
-
 def offset_before(time_s: np.ndarray, offset: np.ndarray, seconds: float) -> float | None:
     """|lane offset| ``seconds`` before the last step (None if the episode is shorter)."""
     t = time_s[-1] - seconds
@@ -89,7 +73,7 @@ def _median(values: list[float]) -> float | None:
     return round(float(np.median(values)), 2) if values else None
 
 
-def summarise(run: Path, task: str = "", after_turn_s: float = 3.0, lookback_s: tuple[float, ...] = (3.0, 1.0)) -> dict:
+def summarise(run: Path, task: str = "", after_turn_s: float = AFTER_TURN_S, lookback_s: tuple[float, ...] = (3.0, 1.0)) -> dict:
     """One run: failures, route driven [km] and failures per km per part; the lane offset before each
     failure against the offset of all the driving."""
     fails = np.zeros(len(PARTS), int)

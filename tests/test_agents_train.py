@@ -356,6 +356,45 @@ def test_the_loss_on_cuda_matches_the_cpu(model):
     assert on_gpu == pytest.approx(on_cpu, rel=1e-3, abs=1e-4)
 
 
+@pytest.mark.parametrize("model", ["vtgnet", "cilrs_pp"])
+def test_turn_oversample_draws_each_turn_sample_that_many_times_an_epoch(model):
+    """Samples under a turn command or within 3 s after one (vtg_gym.routing.route_parts) are drawn
+    turn_oversample times an epoch, every other sample once, by trajectory and single-frame models
+    alike; evaluation draws each sample once; --stop-oversample is refused for a control model."""
+    from collections import Counter
+
+    from agents.train.tasks import TRAINING_TASKS
+
+    cfg = TrainConfig(model=model, data=fixture_dataset(), out="o", batch_size=8, clip_len=4, progress=False,
+                      turn_oversample=3)
+    data = OfflineData(cfg.data, (H, W), cfg.split, cfg.seed, frame_splits=())
+    spec = registry.get(model)
+    task = TRAINING_TASKS[spec.task](cfg, spec.samples)
+    for other in data.episodes:
+        other.command = np.full(len(other.command), 2)  # every episode straight on, but for
+    ep = data.split("train")[0]
+    ep.command[40:60] = 0  # a left turn from step 40 to 59, then 3 s (45 steps) of its exit
+    turns = {(ep.index, t) for t in range(40, 105) if task.mask(ep)[t]}
+    assert len(turns) > 30 and "turns+exits (drawn 3x)" in task.describe(data)
+
+    def drawn(plan):
+        if spec.task == "trajectory":
+            return Counter((c.episode, int(s)) for batch in plan for c in batch for s in c.steps)
+        return Counter((int(e), int(t)) for batch in plan for e, t in batch)
+
+    counts = drawn(task.plan(data, "train", 0))
+    others = [n for k, n in counts.items() if k not in turns]
+    assert max(others) == 1 and max(counts[k] for k in turns) == 3
+    assert sum(counts[k] for k in turns) >= 3 * len(turns) - 4  # a last batch under 2 samples is dropped
+    assert (ep.index, 105) not in turns and counts.get((ep.index, 105), 1) == 1
+    assert max(drawn(task.plan(data, "val", None)).values()) == 1
+    with pytest.raises(ValueError, match="--turn-oversample must be >= 1"):
+        TrainConfig(model=model, data="d", out="o", turn_oversample=0)
+    if spec.task != "trajectory":
+        with pytest.raises(ValueError, match="--stop-oversample draws trajectory labels' stops"):
+            TrainConfig(model=model, data="d", out="o", stop_oversample=2)
+
+
 def test_stop_oversample_draws_each_stop_sample_that_many_times_an_epoch():
     from collections import Counter
 

@@ -5,7 +5,8 @@ import json
 import numpy as np
 import pytest
 
-from experiments.failure_place import PARTS, main, offset_before, step_parts, summarise
+from experiments.failure_place import main, offset_before, summarise
+from vtg_gym.routing.route_parts import PARTS, step_parts, turn_steps
 
 HZ = 10.0
 L, R, S = 0, 1, 2
@@ -30,6 +31,7 @@ def test_step_parts_mark_turns_and_the_seconds_after_them():
     # 3, 4, 5 s are within 3 s of the left turn's last step (2 s); 6 s is not
     assert [PARTS[p] for p in step_parts(t, cmd, 3.0)] == [
         "straight", "left", "left", "after turn", "after turn", "after turn", "straight", "right"]
+    assert turn_steps(t, cmd).tolist() == [False, True, True, True, True, True, False, True]
     assert offset_before(t, np.arange(8) * -0.5, 2.0) == 2.5 and offset_before(t, np.zeros(8), 9.0) is None
 
 

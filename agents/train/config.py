@@ -92,6 +92,13 @@ class TrainConfig:
     expert brakes to rest within 3 s, for the car ahead, a pedestrian or a red light;
     agents/trajectory/stops.py) is drawn this many times an epoch (1: as often as any other).
     Such stops are about an eighth of the training samples."""
+    turn_oversample: int = 1
+    """Every model: each training sample in a turn or the 3 s after one (the command is left or
+    right, or was within 3 s; vtg_gym/routing/route_parts.py, the parts of experiments.failure_place) is
+    drawn this many times an epoch (1: as often as any other; the training log counts them). On the
+    benchmark's routes the turns hold about 30% of the route driven and the 3 s after them 18%, and on
+    its Empty tasks the released VTGNet and CILRS++ fail 2.8 and 5.9 times as often per km in those 3 s
+    as on the straight (experiments/results/failure_place)."""
     init_encoder: str = ""
     """Checkpoint of a model with a frame encoder (a `frame_planner`) to start every frame encoder
     from, with its image normalisation ('' = from scratch or --pretrained-backbone)."""
@@ -189,9 +196,12 @@ class TrainConfig:
         valid = registry.names()
         if self.model not in valid:
             raise ValueError(f"unknown model {self.model!r}; valid models: {', '.join(valid)}")
-        for name in ("epochs", "batch_size", "clip_len", "sample_stride", "stop_oversample"):
+        for name in ("epochs", "batch_size", "clip_len", "sample_stride", "stop_oversample", "turn_oversample"):
             if getattr(self, name) < 1:
                 raise ValueError(f"--{name.replace('_', '-')} must be >= 1, got {getattr(self, name)}")
+        if self.stop_oversample > 1 and registry.get(self.model).task != "trajectory":
+            raise ValueError(f"--stop-oversample draws trajectory labels' stops; {self.model} is a "
+                             f"{registry.get(self.model).task} model (--turn-oversample serves every model)")
         if self.batch_size < 2:
             raise ValueError("--batch-size must be >= 2 (batch norm needs two samples per branch)")
         if self.lr <= 0:

@@ -38,6 +38,7 @@ from agents.train.config import TrainConfig
 from agents.trajectory.losses import trajectory_loss
 from agents.trajectory.spec import CONTROL_HZ, PAST_OFFSETS
 from agents.trajectory.stops import stop_samples
+from vtg_gym.routing.route_parts import turn_steps
 
 Mask = Callable[[EpisodeData], np.ndarray]
 
@@ -119,6 +120,10 @@ class TrajectoryTask:
         """[T] bool: samples of ``ep`` where the vehicle moves and the label stops."""
         return self.mask(ep) & stop_samples(ep.windows.motions[:, -1, 2], trajectory_targets(self.cfg, ep)[:, -1, 2])
 
+    def turns(self, ep: EpisodeData) -> np.ndarray:
+        """[T] bool: samples of ``ep`` in a turn or the seconds after one (``vtg_gym.routing.route_parts``)."""
+        return turn_mask(self.mask)(ep)
+
     def describe(self, data: OfflineData) -> str:
         counts = sample_counts(data, self.mask)
         future_eps = [ep for ep in data.episodes if not uses_plan(self.cfg, ep)]
@@ -132,7 +137,7 @@ class TrajectoryTask:
         if self.cfg.stop_oversample > 1:
             extra.append((f"stops (drawn {self.cfg.stop_oversample}x)",
                           {s: int(sum(self.stops(ep).sum() for ep in data.split(s))) for s in SPLITS}))
-        return format_counts(counts, title, extra)
+        return format_counts(counts, title, extra + turn_counts(self.cfg, data, self.mask))
 
     def fit_normalizers(self, model: nn.Module, data: OfflineData) -> None:
         _set_image_stats(model, data, self.cfg)
@@ -184,7 +189,8 @@ class TrajectoryTask:
 
     def plan(self, data: OfflineData, split: str, epoch: int | None) -> list[Any]:
         """Training (``epoch`` given): shuffled clips of ``clip_len``, the stop samples' clips repeated
-        ``stop_oversample`` times in all; evaluation: fixed long clips, each sample once."""
+        ``stop_oversample`` times in all and the turn samples' ``turn_oversample`` times (a stop in a turn
+        is drawn for both); evaluation: fixed long clips, each sample once."""
         eps = data.split(split)
         if epoch is None:
             clips = make_clips(eps, self.mask, 32, self.cfg.sample_stride)
@@ -193,6 +199,8 @@ class TrajectoryTask:
         clips = make_clips(eps, self.mask, self.cfg.clip_len, self.cfg.sample_stride, rng)
         if self.cfg.stop_oversample > 1:
             clips += make_clips(eps, self.stops, self.cfg.clip_len, self.cfg.sample_stride, rng) * (self.cfg.stop_oversample - 1)
+        if self.cfg.turn_oversample > 1:
+            clips += make_clips(eps, self.turns, self.cfg.clip_len, self.cfg.sample_stride, rng) * (self.cfg.turn_oversample - 1)
         return pack_batches(clips, self.cfg.batch_size, rng, min_size=2)
 
     def batch(self, data: OfflineData, item: Any):
@@ -214,6 +222,35 @@ class TrajectoryTask:
         return trajectory_loss(out.trajectory, out.log_var, batch.target, self.cfg.beta_nll)
 
 
+def turn_mask(mask: Callable[[EpisodeData], np.ndarray]) -> Callable[[EpisodeData], np.ndarray]:
+    """The samples of ``mask`` in a turn or the seconds after one (``vtg_gym.routing.route_parts``)."""
+    return lambda ep: mask(ep) & turn_steps(np.arange(len(ep.command)) / CONTROL_HZ, ep.command)
+
+
+def turn_counts(cfg: TrainConfig, data: OfflineData, mask: Callable[[EpisodeData], np.ndarray]) -> list:
+    """The training log's line of turn samples per split, with ``turn_oversample`` (none without it)."""
+    if cfg.turn_oversample == 1:
+        return []
+    turns = turn_mask(mask)
+    return [(f"turns+exits (drawn {cfg.turn_oversample}x)",
+             {s: int(sum(turns(ep).sum() for ep in data.split(s))) for s in SPLITS})]
+
+
+def single_frame_plan(cfg: TrainConfig, eps: list[EpisodeData], mask: Callable[[EpisodeData], np.ndarray],
+                      epoch: int | None) -> list[Any]:
+    """Batches of (episode, step) pairs of single-frame models. Training (``epoch`` given): shuffled, the
+    turn samples ``turn_oversample`` times in all; evaluation: in order, each sample once."""
+    pairs = control_samples(eps, mask)
+    if epoch is None:
+        return [pairs[i:i + 128] for i in range(0, len(pairs), 128)]
+    if cfg.turn_oversample > 1:
+        pairs = np.concatenate([pairs] + [control_samples(eps, turn_mask(mask))] * (cfg.turn_oversample - 1))
+    rng = _epoch_rng(cfg.seed, epoch)
+    pairs = pairs[rng.permutation(len(pairs))]
+    bs = cfg.batch_size
+    return [pairs[i:i + bs] for i in range(0, len(pairs), bs) if len(pairs[i:i + bs]) >= 2]
+
+
 class FrameTask:
     """Single-frame plan models (the frame planner): random samples, mixed commands, plan labels."""
 
@@ -222,7 +259,8 @@ class FrameTask:
         self.mask = SAMPLE_SELECTIONS[samples](cfg)
 
     def describe(self, data: OfflineData) -> str:
-        return format_counts(sample_counts(data, self.mask), "frame samples (labels: the expert's plan):")
+        return format_counts(sample_counts(data, self.mask), "frame samples (labels: the expert's plan):",
+                             turn_counts(self.cfg, data, self.mask))
 
     def fit_normalizers(self, model: nn.Module, data: OfflineData) -> None:
         _set_image_stats(model, data, self.cfg)
@@ -239,13 +277,7 @@ class FrameTask:
             model.semantic_class_weight.copy_(class_weights([ep.semantic[self.mask(ep)] for ep in train]))
 
     def plan(self, data: OfflineData, split: str, epoch: int | None) -> list[Any]:
-        pairs = control_samples(data.split(split), self.mask)
-        if epoch is None:
-            return [pairs[i:i + 128] for i in range(0, len(pairs), 128)]
-        rng = _epoch_rng(self.cfg.seed, epoch)
-        pairs = pairs[rng.permutation(len(pairs))]
-        bs = self.cfg.batch_size
-        return [pairs[i:i + bs] for i in range(0, len(pairs), bs) if len(pairs[i:i + bs]) >= 2]
+        return single_frame_plan(self.cfg, data.split(split), self.mask, epoch)
 
     def batch(self, data: OfflineData, item: Any):
         return build_frame_batch(data.episodes, item)
@@ -265,7 +297,7 @@ class ControlTask:
         self.mask = SAMPLE_SELECTIONS[samples](cfg)
 
     def describe(self, data: OfflineData) -> str:
-        return format_counts(sample_counts(data, self.mask), "control samples:")
+        return format_counts(sample_counts(data, self.mask), "control samples:", turn_counts(self.cfg, data, self.mask))
 
     def fit_normalizers(self, model: nn.Module, data: OfflineData) -> None:
         _set_image_stats(model, data, self.cfg)
@@ -273,13 +305,7 @@ class ControlTask:
         model.speed_norm.set(*moment_stats(speeds[:, None]))
 
     def plan(self, data: OfflineData, split: str, epoch: int | None) -> list[Any]:
-        pairs = control_samples(data.split(split), self.mask)
-        if epoch is None:
-            return [pairs[i:i + 128] for i in range(0, len(pairs), 128)]
-        rng = _epoch_rng(self.cfg.seed, epoch)
-        pairs = pairs[rng.permutation(len(pairs))]
-        bs = self.cfg.batch_size
-        return [pairs[i:i + bs] for i in range(0, len(pairs), bs) if len(pairs[i:i + bs]) >= 2]
+        return single_frame_plan(self.cfg, data.split(split), self.mask, epoch)
 
     def batch(self, data: OfflineData, item: Any):
         return build_control_batch(data.episodes, item)
