@@ -164,6 +164,20 @@ def test_bend_limit_caps_the_target_at_the_plans_lateral_acceleration():
             gains_for(car, bad)
 
 
+def test_turn_limit_holds_the_target_under_a_turn_command_only():
+    """turn_max_speed_m_s: at 8 m/s on a straight 8 m/s plan the tracker brakes when told the command is
+    a turn and the limit is 5 m/s, and holds its speed otherwise (no turn, or the default gains)."""
+    car = VEHICLES["car"]
+    plan = arc_plan(1e6, v=8.0)
+    capped = TrajectoryTracker(car, gains_for(car, {"turn_max_speed_m_s": 5.0}))
+    turning = capped.act(plan, 8.0, turning=True)
+    assert turning[1] == 0.0 and turning[2] > 0.1
+    for action in (capped.act(plan, 8.0), TrajectoryTracker(car).act(plan, 8.0, turning=True)):
+        assert action[2] == 0.0, action
+    with pytest.raises(ValueError, match="turn_max_speed_m_s must be > 0"):
+        gains_for(car, {"turn_max_speed_m_s": 0.0})
+
+
 def test_tracker_overrides_are_checked_by_name_and_value():
     with pytest.raises(ValueError, match="unknown tracker gains \\['profile_brake'\\]"):
         gains_for(VEHICLES["car"], {"profile_brake": 1.0})
@@ -304,7 +318,7 @@ def test_cautious_speed_lowers_the_plan_by_its_predicted_sigma(checkpoints):
     drv.planner.step = lambda *a: out
     drv.reset(EpisodeDescription(vehicle=VEHICLES["car"], dt_s=1 / 15, camera=CameraConfig(), camera_enabled=True,
                                  privileged_info=False, observation_space=None, action_space=None))
-    drv.tracker.act = lambda traj, speed, yaw_rate, speed_plan: tracked.append(speed_plan) or np.zeros(3, np.float32)
+    drv.tracker.act = lambda traj, speed, yaw_rate, speed_plan, **kw: tracked.append(speed_plan) or np.zeros(3, np.float32)
     obs = {"image": np.zeros((88, 200, 3), np.uint8), "speed": np.array([8.0]), "command": 2,
            "odometry": np.zeros(3)}
     drv.act(obs, {})
@@ -316,6 +330,22 @@ def test_cautious_speed_lowers_the_plan_by_its_predicted_sigma(checkpoints):
         drv.act(obs, {})
     with pytest.raises(ValueError, match="cautious_sigmas must be >= 0"):
         make_agent("vtgnet", checkpoint=checkpoints["vtgnet"], cautious_sigmas=-1.0)
+
+
+@pytest.mark.parametrize("command, turning", [(0, True), (1, True), (2, False)])
+def test_the_agent_tells_the_tracker_when_the_command_is_a_turn(checkpoints, command, turning):
+    """The observation's command (0 left, 1 right, 2 straight) reaches the tracker as ``turning``, so a
+    tracker's turn_max_speed_m_s brakes a car at 8 m/s under a turn command and not on the straight."""
+    from agents.trajectory.output import TrajectoryOutput
+
+    plan = arc_plan(1e6, v=8.0)
+    drv = make_agent("vtgnet", checkpoint=checkpoints["vtgnet"], tracker={"turn_max_speed_m_s": 5.0})
+    drv.planner.step = lambda *a: TrajectoryOutput(torch.tensor(plan[None], dtype=torch.float32), None, None)
+    drv.reset(EpisodeDescription(vehicle=VEHICLES["car"], dt_s=1 / 15, camera=CameraConfig(), camera_enabled=True,
+                                 privileged_info=False, observation_space=None, action_space=None))
+    obs = {"image": np.zeros((88, 200, 3), np.uint8), "speed": np.array([8.0]), "command": command,
+           "odometry": np.zeros(3)}
+    assert bool(drv.act(obs, {})[2] > 0.1) is turning
 
 
 def test_wrong_kind_of_checkpoint_is_a_clear_error(checkpoints):

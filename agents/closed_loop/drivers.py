@@ -31,6 +31,7 @@ from agents.registry import get as get_model
 from agents.release import released
 from agents.train.checkpoint import load_model
 from vtg_gym.agent import EpisodeDescription, describe
+from vtg_gym.routing.command import Command
 from vtg_gym.vehicles.spec import CAR
 
 
@@ -161,7 +162,9 @@ class TrajectoryAgent:
         if self.safe_stopping:  # the plan's path, at speeds that brake to a stop along it
             t = TRAJECTORY_DT_S * np.arange(1, len(speed_plan) + 1)
             speed_plan[:, 2] = np.maximum(speed - self.SAFE_STOP_DECEL_M_S2 * t, 0.0)
-        self.last_action = self.tracker.act(plan, speed, self.yaw_rate.update(yaw), speed_plan=speed_plan)
+        turning = int(obs["command"]) in (Command.LEFT, Command.RIGHT)
+        self.last_action = self.tracker.act(plan, speed, self.yaw_rate.update(yaw), speed_plan=speed_plan,
+                                            turning=turning)
         return self.last_action
 
     def signals(self) -> dict[str, float | None]:

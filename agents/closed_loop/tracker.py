@@ -23,6 +23,8 @@ braking) from its spec and its gains from ``TRACKER_GAINS``.
 * Bends (``max_lateral_accel_m_s2``, off unless set): the target never exceeds the speed from which
   every bend of the plan's own path can be taken at ``sqrt(a_lat / curvature)`` by braking at
   ``curve_decel_m_s2`` before it, the expert's rule for the route's curves applied to the plan.
+* Turns (``turn_max_speed_m_s``, off unless set): under a left or right command the target never
+  exceeds this speed (the driver passes ``turning``; the tracker sees no route).
 
 A trajectory is 22 points (x right [m], y forward [m], v [m/s]) in the body frame at the current step,
 ``TRAJECTORY_DT_S`` apart (2 control steps at 15 Hz), as VTGNet predicts them. Its origin is the
@@ -90,6 +92,9 @@ class TrackerGains:
     curve_window_m: the plan's curvature is its heading change over this much of its path [m].
     curve_decel_m_s2: the braking that reaches a bend's speed from the current one [m/s^2].
     min_curve_speed_m_s: no bend limits the target below this [m/s].
+    turn_max_speed_m_s: under a turn command (left or right: from 20 m before the junction to the end
+        of its connector) the target never exceeds this (inf: off). The expert drives those parts at
+        a median 5.7 m/s, the released VTGNet its left turns at 7.6 (``experiments.failure_place``) [m/s].
     """
 
     lookahead_min_m: float = 3.0
@@ -113,6 +118,7 @@ class TrackerGains:
     curve_window_m: float = 3.0
     curve_decel_m_s2: float = 2.5
     min_curve_speed_m_s: float = 12.0 / 3.6
+    turn_max_speed_m_s: float = math.inf
 
     def __post_init__(self) -> None:
         if not self.profile_decel_min_m_s2 >= 0:
@@ -130,6 +136,8 @@ class TrackerGains:
                 raise ValueError(f"{name} must be > 0 and finite, got {getattr(self, name)}")
         if not 0 <= self.min_curve_speed_m_s < math.inf:
             raise ValueError(f"min_curve_speed_m_s must be >= 0 and finite, got {self.min_curve_speed_m_s}")
+        if not self.turn_max_speed_m_s > 0:
+            raise ValueError(f"turn_max_speed_m_s must be > 0 (inf: off), got {self.turn_max_speed_m_s}")
 
     def commits_stop(self, trajectory: np.ndarray, speed: float) -> bool:
         """Whether a plan ending slower than ``commit_stop_end_speed_m_s`` is driven as a stop at ``speed`` [m/s]."""
@@ -289,10 +297,11 @@ class TrajectoryTracker:
         return float(np.max((speed * speed - v[slower] ** 2) / (2.0 * np.maximum(s[slower], 0.05))))
 
     def act(self, trajectory: np.ndarray, speed: float, yaw_rate: float = 0.0,
-            speed_plan: np.ndarray | None = None) -> np.ndarray:
+            speed_plan: np.ndarray | None = None, turning: bool = False) -> np.ndarray:
         """Steer along ``trajectory``; control the speed along ``speed_plan`` (another plan of the same
         kind whose speeds and stop are followed: a second model's, ``TrajectoryAgent(speed_checkpoint=...)``),
-        or along ``trajectory`` itself when None."""
+        or along ``trajectory`` itself when None. ``turning``: the command is a turn (left or right),
+        where the target is held to ``turn_max_speed_m_s``."""
         steer = self.steer(np.asarray(trajectory, dtype=float), speed, yaw_rate)
         trajectory = np.asarray(trajectory if speed_plan is None else speed_plan, dtype=float)
         target = self.target_speed(trajectory, speed)
@@ -301,6 +310,8 @@ class TrajectoryTracker:
             if speed - slowest > self.gains.urgent_slowdown_m_s:
                 target = min(target, slowest)
         target = min(target, self.curve_speed(trajectory))
+        if turning:
+            target = min(target, self.gains.turn_max_speed_m_s)
         committed = self.gains.commits_stop(trajectory, speed)
         if committed:  # the speed a steady commit_stop_decel_m_s2 reaches speed_preview_s ahead
             target = min(target, max(speed - self.gains.commit_stop_decel_m_s2 * self.gains.speed_preview_s, 0.0))
