@@ -4,7 +4,8 @@
 
 The split is the one the model was trained with (seed and ratios from the checkpoint, and every
 dataset it trained on, in the same order), so "test" means the same episodes as in training. Writes
-``predictions.npz``, ``metrics.md`` and ``metrics.csv`` (overall, per weather, per command), and
+``predictions.npz``, ``metrics.md`` and ``metrics.csv`` (overall, per weather, per command, per part of
+the route: in a turn, the seconds after one, the straight, ``vtg_gym.routing.route_parts``), and
 the not-learned reference on the same samples (keep the current speed, straight ahead) with the
 model's E_ad as a share of it.
 """
@@ -23,7 +24,8 @@ from agents.data.batching import build_trajectory_batch, make_clips, pack_batche
 from agents.data.offline import OfflineData
 from agents.metrics import (command_names, constant_velocity, csv_table, markdown_table, per_sample_metrics,
                             summarize)
-from agents.trajectory.spec import COMMANDS, STRIDE
+from agents.trajectory.spec import COMMANDS, CONTROL_HZ, STRIDE
+from vtg_gym.routing.route_parts import PARTS, step_parts
 
 
 @dataclass
@@ -41,6 +43,7 @@ class Predictions:
     episode: np.ndarray           # [N] episode index in the dataset
     step: np.ndarray              # [N]
     point_dt: float
+    part: np.ndarray | None = None  # [N] str: the part of the route (route_parts.PARTS); None in older files
 
     @property
     def v0(self) -> np.ndarray:
@@ -49,6 +52,8 @@ class Predictions:
     def save(self, path: str | os.PathLike) -> None:
         arrays = {k: v for k, v in vars(self).items() if isinstance(v, np.ndarray)}
         arrays["weather"] = self.weather.astype(str)
+        if self.part is not None:
+            arrays["part"] = self.part.astype(str)
         tmp = Path(path).with_name(Path(path).name + ".tmp.npz")
         np.savez_compressed(tmp, model=np.array(self.model), point_dt=np.array(self.point_dt), **arrays)
         os.replace(tmp, path)
@@ -60,13 +65,17 @@ class Predictions:
         return cls(model=str(get["model"]), trajectory=get["trajectory"], log_var=get.get("log_var"),
                    attention=get.get("attention"), target=get["target"], motions=get["motions"],
                    command=get["command"], weather=get["weather"].astype(object), episode=get["episode"],
-                   step=get["step"], point_dt=float(get["point_dt"]))
+                   step=get["step"], point_dt=float(get["point_dt"]),
+                   part=get["part"].astype(object) if "part" in get else None)
 
     def metric_rows(self) -> dict[str, dict[str, dict[str, float]]]:
-        """{"overall" | "weather" | "command": summarize(...)}."""
+        """{"overall" | "weather" | "command" | "part": summarize(...)} ("part" where it is known)."""
         ps = per_sample_metrics(self.trajectory, self.target, self.v0, self.point_dt)
-        return {"overall": summarize(ps), "weather": summarize(ps, self.weather),
+        rows = {"overall": summarize(ps), "weather": summarize(ps, self.weather),
                 "command": summarize(ps, command_names(self.command), order=COMMANDS)}
+        if self.part is not None:
+            rows["part"] = summarize(ps, self.part, order=PARTS)
+        return rows
 
     def reference_rows(self) -> dict[str, dict[str, float]]:
         """The not-learned reference (keep the current speed, straight ahead) on the same samples,
@@ -102,14 +111,22 @@ def predict(model: torch.nn.Module, data: OfflineData, split: str, name: str = "
     weather = np.asarray([data.episodes[e].weather for e in cat["episode"]], dtype=object)
     dt = data.episodes[int(cat["episode"][0])].dt
     return Predictions(name, cat["trajectory"], cat["log_var"], cat["attention"], cat["target"], cat["motions"],
-                       cat["command"], weather, cat["episode"], cat["step"], dt * STRIDE)
+                       cat["command"], weather, cat["episode"], cat["step"], dt * STRIDE,
+                       route_part(data, cat["episode"], cat["step"]))
+
+
+def route_part(data: OfflineData, episode: np.ndarray, step: np.ndarray) -> np.ndarray:
+    """[N] str: the part of the route (``route_parts.PARTS``) of each sample, from its episode's commands."""
+    by_episode = {int(e): step_parts(np.arange(len(data.episodes[int(e)].command)) / CONTROL_HZ,
+                                     data.episodes[int(e)].command) for e in np.unique(episode)}
+    return np.asarray([PARTS[by_episode[int(e)][int(s)]] for e, s in zip(episode, step)], dtype=object)
 
 
 def metrics_markdown(pred: Predictions, title: str = "") -> str:
     rows = pred.metric_rows()
     blocks = [f"## {title or pred.model}", ""]
-    for group in ("overall", "weather", "command"):
-        blocks += [f"### {group}", "", markdown_table(rows[group], first=group), ""]
+    for group, table in rows.items():
+        blocks += [f"### {group}", "", markdown_table(table, first=group), ""]
     ref = pred.reference_rows()
     share = rows["overall"]["all"]["e_ad"] / ref["all"]["e_ad"]
     blocks += ["### reference: keep the current speed, straight ahead", "",
@@ -165,7 +182,7 @@ def main(argv: list[str] | None = None) -> int:
     md = metrics_markdown(pred, f"{doc['model']['name']} on {cfg.split} ({len(pred.command)} samples)")
     (out / "metrics.md").write_text(md + "\n")
     rows = pred.metric_rows()
-    (out / "metrics.csv").write_text("".join(csv_table(rows[g], first=g) for g in ("overall", "weather", "command")))
+    (out / "metrics.csv").write_text("".join(csv_table(table, first=g) for g, table in rows.items()))
     print(md)
     return 0
 

@@ -19,6 +19,7 @@ from agents.train.loop import run_training
 from agents.train.tasks import TrajectoryTask
 from agents.trajectory.losses import squared_error_loss
 from agents_helpers import H, W, fixture_dataset, scratch_dir, single_thread, tiny_config  # noqa: F401
+from vtg_gym.routing.route_parts import PARTS
 
 pytestmark = pytest.mark.usefixtures("single_thread")
 
@@ -261,6 +262,19 @@ def test_sigterm_mid_epoch_keeps_the_progress_and_resume_goes_on_from_it():
     assert steps == sorted(set(steps))
 
 
+def test_route_part_of_each_sample_follows_its_episodes_commands():
+    """A left turn of 10 steps, then straight: the 45 steps (3 s at 15 Hz) after it are its exit, the
+    rest straight, per episode."""
+    from types import SimpleNamespace
+
+    from agents.evaluate import route_part
+
+    command = np.array([2] * 5 + [0] * 10 + [2] * 60)
+    data = SimpleNamespace(episodes=[SimpleNamespace(command=np.full(75, 2)), SimpleNamespace(command=command)])
+    parts = route_part(data, np.array([1, 1, 1, 1, 1, 0]), np.array([0, 5, 15, 59, 60, 10]))
+    assert parts.tolist() == ["straight", "left", "after turn", "after turn", "straight", "straight"]
+
+
 def test_evaluate_cli_writes_metrics_that_match_its_predictions(capsys):
     from agents.evaluate import Predictions, main as evaluate_main
 
@@ -282,6 +296,12 @@ def test_evaluate_cli_writes_metrics_that_match_its_predictions(capsys):
     ref_ade = np.hypot(pred.target[..., 0], pred.target[..., 1] - v0[:, None] * t).mean()
     share = re.search(r"E_ad of the model / E_ad of the reference: (\d+\.\d\d)", (ev / "metrics.md").read_text())
     assert share and float(share.group(1)) == pytest.approx(ade / ref_ade, abs=0.006)
+    # Per part of the route: every sample in one part, the turn parts exactly the turn commands.
+    part_rows = [r.split(",") for r in lines if r.split(",")[0] in PARTS]
+    assert sum(int(r[-1]) for r in part_rows) == len(pred.target)
+    assert np.array_equal(pred.part == "left", pred.command == 0)
+    assert np.array_equal(pred.part == "right", pred.command == 1)
+    assert "### part" in (ev / "metrics.md").read_text()
     # --split all: every episode (a held-out dataset the model never trained on), more samples than test.
     assert evaluate_main(["--checkpoint", str(out / "best.pt"), "--data", fixture_dataset(), "--out", str(ev / "all"),
                           "--split", "all"]) == 0
