@@ -24,7 +24,7 @@ from agents.data.batching import build_trajectory_batch, make_clips, pack_batche
 from agents.data.offline import OfflineData
 from agents.metrics import (command_names, constant_velocity, csv_table, markdown_table, per_sample_metrics,
                             summarize)
-from agents.trajectory.spec import COMMANDS, CONTROL_HZ, STRIDE
+from agents.trajectory.spec import COMMANDS, STRIDE
 from vtg_gym.routing.route_parts import PARTS, step_parts
 
 
@@ -117,8 +117,8 @@ def predict(model: torch.nn.Module, data: OfflineData, split: str, name: str = "
 
 def route_part(data: OfflineData, episode: np.ndarray, step: np.ndarray) -> np.ndarray:
     """[N] str: the part of the route (``route_parts.PARTS``) of each sample, from its episode's commands."""
-    by_episode = {int(e): step_parts(np.arange(len(data.episodes[int(e)].command)) / CONTROL_HZ,
-                                     data.episodes[int(e)].command) for e in np.unique(episode)}
+    by_episode = {int(e): step_parts(data.episodes[int(e)].time_s, data.episodes[int(e)].command)
+                  for e in np.unique(episode)}
     return np.asarray([PARTS[by_episode[int(e)][int(s)]] for e, s in zip(episode, step)], dtype=object)
 
 

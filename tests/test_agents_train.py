@@ -270,7 +270,9 @@ def test_route_part_of_each_sample_follows_its_episodes_commands():
     from agents.evaluate import route_part
 
     command = np.array([2] * 5 + [0] * 10 + [2] * 60)
-    data = SimpleNamespace(episodes=[SimpleNamespace(command=np.full(75, 2)), SimpleNamespace(command=command)])
+    time_s = np.arange(75) / 15.0
+    data = SimpleNamespace(episodes=[SimpleNamespace(command=np.full(75, 2), time_s=time_s),
+                                     SimpleNamespace(command=command, time_s=time_s)])
     parts = route_part(data, np.array([1, 1, 1, 1, 1, 0]), np.array([0, 5, 15, 59, 60, 10]))
     assert parts.tolist() == ["straight", "left", "after turn", "after turn", "straight", "straight"]
 

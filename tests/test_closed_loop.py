@@ -394,3 +394,88 @@ def test_control_agent_brake_rule_lets_the_car_pull_away(checkpoints, raw, appli
             assert info["speed"] > 1.0  # with the raw brake it would stand still
     finally:
         env.close()
+
+
+def _straight_plan(v=8.0, x_right=0.0):
+    t = TRAJECTORY_DT_S * np.arange(1, 23)
+    return np.stack([np.full_like(t, x_right), v * t, np.full_like(t, v)], axis=1)
+
+
+def test_plan_fusion_keeps_a_plan_that_the_motion_agrees_with():
+    """Driving on along consistent plans, the blend is the plan itself: the earlier plans, moved by the
+    odometry and re-timed by the step that passed, lie on the new one; off (0), it is returned as is."""
+    from agents.closed_loop.plan_fusion import PlanFusion
+
+    v, dt, yaw = 8.0, 1 / 15, 0.7
+    fusion = PlanFusion(0.5, dt, plan_origin_m=-1.5)
+    heading = np.array([math.cos(yaw), math.sin(yaw)])
+    for k in range(20):
+        x, y = v * dt * k * heading
+        fused = fusion.update(_straight_plan(v), x, y, yaw)
+        np.testing.assert_allclose(fused, _straight_plan(v), atol=1e-9)
+    np.testing.assert_array_equal(PlanFusion(0.0, dt).update(_straight_plan(v) + 1.0, 3.0, 4.0, 1.0),
+                                  _straight_plan(v) + 1.0)
+
+
+def test_plan_fusion_holds_the_path_planned_before_a_kick():
+    """After a kick 0.6 m to the left, the new plan runs straight on from there (a network that plans
+    from its new pose); the blend keeps (1 - alpha) of the lane's path, so it lies to the right of the
+    new plan by that share of 0.6 m, and its speeds are the new plan's."""
+    from agents.closed_loop.plan_fusion import PlanFusion
+
+    v, dt = 8.0, 1 / 15
+    fusion = PlanFusion(0.3, dt)
+    for k in range(10):
+        fusion.update(_straight_plan(v), 0.0, v * dt * k, math.pi / 2)  # north along x = 0
+    kicked = _straight_plan(5.0)  # the new plan: straight on from x = -0.6, slower
+    fused = fusion.update(kicked, -0.6, v * dt * 10, math.pi / 2)
+    alpha = 1 - math.exp(-dt / 0.3)
+    np.testing.assert_allclose(fused[:, 0], (1 - alpha) * 0.6, atol=1e-9)  # x right: towards the lane
+    np.testing.assert_array_equal(fused[:, 2], kicked[:, 2])
+    with pytest.raises(ValueError, match="time_constant_s must be >= 0"):
+        PlanFusion(-1.0, dt)
+
+
+def test_the_agent_steers_along_the_fused_path(checkpoints):
+    """With plan_fusion_s the tracker steers along the blend: after plans straight ahead, a plan 1 m to
+    the left steers the car less far left than the same plan without fusion; a bad value fails at once."""
+    from agents.trajectory.output import TrajectoryOutput
+
+    desc = EpisodeDescription(vehicle=VEHICLES["car"], dt_s=1 / 15, camera=CameraConfig(), camera_enabled=True,
+                              privileged_info=False, observation_space=None, action_space=None)
+    steer = {}
+    for tau in (0.0, 0.5):
+        drv = make_agent("vtgnet", checkpoint=checkpoints["vtgnet"], plan_fusion_s=tau)
+        plans = iter([_straight_plan()] * 5 + [_straight_plan(x_right=-1.0)])
+        drv.planner.step = lambda *a: TrajectoryOutput(torch.tensor(next(plans)[None], dtype=torch.float32), None, None)
+        drv.reset(desc)
+        for k in range(6):
+            obs = {"image": np.zeros((88, 200, 3), np.uint8), "speed": np.array([8.0]), "command": 2,
+                   "odometry": np.array([8.0 * k / 15, 0.0, 0.0])}
+            a = drv.act(obs, {})
+        steer[tau] = float(a[0])
+    assert steer[0.0] > steer[0.5] > 0.0, steer  # left positive
+    with pytest.raises(ValueError, match="time_constant_s must be >= 0"):
+        make_agent("vtgnet", checkpoint=checkpoints["vtgnet"], plan_fusion_s=-0.1)
+
+
+def test_pose_only_fusion_moves_the_new_plan_without_bending_it():
+    """``pose_only``: after straight plans along the lane, a kicked plan bending left from 0.6 m left of
+    it is moved back towards the lane by (1 - alpha) of the way, keeping its own shape (the distances
+    between its points)."""
+    from agents.closed_loop.plan_fusion import PlanFusion
+
+    v, dt = 8.0, 1 / 15
+    fusion = PlanFusion(0.3, dt, pose_only=True)
+    for k in range(10):
+        fusion.update(_straight_plan(v), 0.0, v * dt * k, math.pi / 2)
+    t = TRAJECTORY_DT_S * np.arange(1, 23)
+    bend = np.stack([-0.05 * (v * t) ** 2 / 10, v * t, np.full_like(t, v)], axis=1)  # curving left
+    fused = fusion.update(bend, -0.6, v * dt * 10, math.pi / 2)
+    gaps = lambda p: np.linalg.norm(np.diff(p[:, :2], axis=0), axis=1)  # noqa: E731
+    np.testing.assert_allclose(gaps(fused), gaps(bend), atol=1e-9)  # a rigid motion of the new plan
+    alpha = 1 - math.exp(-dt / 0.3)
+    # the near points' centroid goes (1 - alpha) of the way to the earlier path's (x = +0.6 m, the lane)
+    np.testing.assert_allclose(fused[:11, :2].mean(axis=0), bend[:11, :2].mean(axis=0)
+                               + (1 - alpha) * (np.array([0.6, bend[:11, 1].mean()]) - bend[:11, :2].mean(axis=0)),
+                               atol=1e-9)

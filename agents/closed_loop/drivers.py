@@ -21,6 +21,7 @@ from typing import Any
 import numpy as np
 import torch
 
+from agents.closed_loop.plan_fusion import PlanFusion
 from agents.closed_loop.plan_signals import NEAR_POINTS, PlanJump
 from agents.closed_loop.tracker import TRAJECTORY_DT_S, TrajectoryTracker, YawRate, gains_for
 from agents.data.frames import to_model_frames
@@ -66,6 +67,11 @@ class TrajectoryAgent:
         at every step (``agents.driving.mc_dropout``: Monte Carlo dropout, the model's own uncertainty
         rather than the data's) and trace their spread as the signal ``mc_spread_m`` [m]; the plan
         driven is the usual one (dropout off), unfused (0: off). Windowed models only.
+    plan_fusion_s: steer along a blend of this step's path and the earlier ones, each earlier plan's
+        weight falling by 1/e per this many seconds (``agents.closed_loop.plan_fusion``: temporal
+        ensembling in the world frame; the speeds stay the new plan's) [s] (0: off, the new plan).
+    plan_fusion_pose_only: with ``plan_fusion_s``, blend only where the path lies, not its bends
+        (``PlanFusion(pose_only=True)``).
     tracker: overrides of the tracker's gains for every vehicle (``TrackerGains`` field -> value, e.g.
         ``{"profile_decel_min_m_s2": 1.0}``) on top of ``TRACKER_GAINS``; an unknown name is an error.
     """
@@ -76,7 +82,8 @@ class TrajectoryAgent:
     def __init__(self, checkpoint: str = "", threads: int = 1, safe_stop_sigma_m: float = 0.0,
                  release: str = "vtgnet", straight_history: bool = False, current_frame_only: bool = False,
                  fused: bool | None = None, tracker: dict[str, float] | None = None, cautious_sigmas: float = 0.0,
-                 speed_checkpoint: str = "", mc_dropout_samples: int = 0):
+                 speed_checkpoint: str = "", mc_dropout_samples: int = 0, plan_fusion_s: float = 0.0,
+                 plan_fusion_pose_only: bool = False):
         if safe_stop_sigma_m < 0:
             raise ValueError(f"safe_stop_sigma_m must be >= 0 (0: off), got {safe_stop_sigma_m}")
         self.safe_stop_sigma_m = float(safe_stop_sigma_m)
@@ -84,6 +91,9 @@ class TrajectoryAgent:
             raise ValueError(f"cautious_sigmas must be >= 0 (0: off), got {cautious_sigmas}")
         self.cautious_sigmas = float(cautious_sigmas)
         self.safe_stopping = False
+        PlanFusion(plan_fusion_s, 1.0 / 15.0)  # a bad value fails here, not at the first reset
+        self.plan_fusion_s = float(plan_fusion_s)
+        self.plan_fusion_pose_only = bool(plan_fusion_pose_only)
         self.tracker_overrides = dict(tracker or {})
         gains_for(CAR, self.tracker_overrides)  # a bad name fails here, not at the first reset
         torch.set_num_threads(int(threads))
@@ -122,6 +132,8 @@ class TrajectoryAgent:
         ``reset(env)``, is accepted too); the planner forgets its history."""
         desc = describe(episode)
         self.tracker = TrajectoryTracker(desc.vehicle, gains_for(desc.vehicle, self.tracker_overrides), dt_s=desc.dt_s)
+        self.fusion = PlanFusion(self.plan_fusion_s, desc.dt_s, self.tracker.gains.plan_origin_m,
+                                 self.plan_fusion_pose_only)
         self.yaw_rate = YawRate(desc.dt_s)
         self.planner.reset()
         if self.speed_planner is not None:
@@ -163,7 +175,8 @@ class TrajectoryAgent:
             t = TRAJECTORY_DT_S * np.arange(1, len(speed_plan) + 1)
             speed_plan[:, 2] = np.maximum(speed - self.SAFE_STOP_DECEL_M_S2 * t, 0.0)
         turning = int(obs["command"]) in (Command.LEFT, Command.RIGHT)
-        self.last_action = self.tracker.act(plan, speed, self.yaw_rate.update(yaw), speed_plan=speed_plan,
+        path = self.fusion.update(plan, x, y, yaw)
+        self.last_action = self.tracker.act(path, speed, self.yaw_rate.update(yaw), speed_plan=speed_plan,
                                             turning=turning)
         return self.last_action
 

@@ -52,6 +52,11 @@ class EpisodeData:
     def dt(self) -> float:
         return float(self.attrs.get("dt", 1.0 / 15.0))
 
+    @property
+    def time_s(self) -> np.ndarray:
+        """[T] the time of every step from the episode's start [s]."""
+        return np.arange(len(self.command)) * self.dt
+
     def __len__(self) -> int:
         return len(self.command)
 

@@ -224,7 +224,7 @@ class TrajectoryTask:
 
 def turn_mask(mask: Callable[[EpisodeData], np.ndarray]) -> Callable[[EpisodeData], np.ndarray]:
     """The samples of ``mask`` in a turn or the seconds after one (``vtg_gym.routing.route_parts``)."""
-    return lambda ep: mask(ep) & turn_steps(np.arange(len(ep.command)) / CONTROL_HZ, ep.command)
+    return lambda ep: mask(ep) & turn_steps(ep.time_s, ep.command)
 
 
 def turn_counts(cfg: TrainConfig, data: OfflineData, mask: Callable[[EpisodeData], np.ndarray]) -> list:

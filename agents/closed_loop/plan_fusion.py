@@ -1,0 +1,88 @@
+"""Temporal ensembling of plans: each step's path is blended with the paths planned before it.
+
+A trajectory network plans from where the vehicle is and how it is heading. When a steering
+perturbation swings the vehicle off its lane, the fresh plan starts from the new heading and steers
+back only part of the way (``experiments.lateral_response``), while the plans made just before the
+kick still lie along the lane. ``PlanFusion`` keeps a running blend of the plans in the world frame
+(the odometry moves it into each step's body frame) and re-times it by the step that passed, then mixes
+in the new plan with weight ``alpha = 1 - exp(-dt / time_constant_s)``: an exponential moving average
+over the plans' overlapping times, the temporal ensembling of action chunks of ACT (Zhao et al. 2023)
+applied to paths. Only the path (x, y) is blended; the speeds are the new plan's, so a stop is obeyed
+at once.
+
+A plan's points are ``STRIDE`` control steps apart; one control step later the blend's point j lies
+at time ``2 j + 1`` steps ahead, halfway between the new plan's points j - 1 and j, so it is resampled
+at the new plan's times by averaging neighbours (the last with a point extrapolated one segment on), as
+``plan_signals.PlanJump`` compares plans.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from vtg_gym.geometry import from_body_frame, to_body_frame
+
+
+class PlanFusion:
+    """``update(plan [22, 3], x, y, yaw) -> plan [22, 3]``: the path blended with the earlier plans.
+
+    time_constant_s: how long an earlier plan keeps weight (its weight falls by 1/e per this many
+        seconds) [s]; 0: off (the new plan is returned as it is).
+    dt_s: the control period [s].
+    plan_origin_m: where the plans' origin lies ahead of the vehicle's origin (``TrackerGains.plan_origin_m``)
+        [m]; the odometry ``(x, y, yaw)`` is the vehicle's.
+    pose_only: blend only the pose of the path, not its shape: the new plan is moved (rotated about
+        its near points' centroid and shifted) by ``1 - alpha`` of the rigid motion that lays its first
+        ``POSE_POINTS`` points onto the blend's, so the earlier plans hold where the path lies while its
+        bends stay the new plan's (an earlier plan's far points, re-timed into the near part, would
+        otherwise carry their own error there).
+    """
+
+    POSE_POINTS = 11  # the first 1.5 s of a plan fix its pose
+
+    def __init__(self, time_constant_s: float, dt_s: float, plan_origin_m: float = 0.0, pose_only: bool = False):
+        if not 0 <= time_constant_s < math.inf:
+            raise ValueError(f"time_constant_s must be >= 0 and finite (0: off), got {time_constant_s}")
+        if not dt_s > 0:
+            raise ValueError(f"dt_s must be > 0, got {dt_s}")
+        self.time_constant_s = float(time_constant_s)
+        self.alpha = 1.0 if time_constant_s == 0 else 1.0 - math.exp(-dt_s / time_constant_s)
+        self.plan_origin_m = float(plan_origin_m)
+        self.pose_only = bool(pose_only)
+        self.reset()
+
+    def reset(self) -> None:
+        self._world: np.ndarray | None = None  # the blended path's points in the world frame
+
+    def update(self, plan: np.ndarray, x: float, y: float, yaw: float) -> np.ndarray:
+        plan = np.asarray(plan, dtype=np.float64)
+        if self.alpha == 1.0:
+            return plan
+        origin = np.array([x, y])
+        shift = np.array([0.0, self.plan_origin_m])  # plan frame -> the vehicle's body frame
+        new = plan[:, :2] + shift
+        if self._world is None:
+            fused = new
+        else:
+            old = to_body_frame(self._world, origin, yaw)
+            beyond = old[-1] + (old[-1] - old[-2])  # one point past the last, straight on
+            old = 0.5 * (old + np.vstack([old[1:], beyond]))  # at the new plan's times
+            fused = self._move_towards(new, old) if self.pose_only else self.alpha * new + (1.0 - self.alpha) * old
+        self._world = from_body_frame(fused, origin, yaw)
+        out = plan.copy()
+        out[:, :2] = fused - shift
+        return out
+
+    def _move_towards(self, new: np.ndarray, old: np.ndarray) -> np.ndarray:
+        """``new`` moved by ``1 - alpha`` of the rigid motion (a 2-D Procrustes fit) that best lays its
+        first ``POSE_POINTS`` points onto ``old``'s."""
+        a, b = new[: self.POSE_POINTS], old[: self.POSE_POINTS]
+        ca, cb = a.mean(axis=0), b.mean(axis=0)
+        da, db = a - ca, b - cb
+        angle = math.atan2(float(np.sum(da[:, 0] * db[:, 1] - da[:, 1] * db[:, 0])), float(np.sum(da * db)))
+        k = 1.0 - self.alpha
+        c, s = math.cos(k * angle), math.sin(k * angle)
+        rot = np.array([[c, -s], [s, c]])
+        return (new - ca) @ rot.T + ca + k * (cb - ca)
