@@ -249,7 +249,8 @@ def test_trajectory_agent_drives_where_its_plan_says(checkpoints, side, sign):
     ang = 6.0 * t / radius
     x_right = -sign * radius * (1 - np.cos(ang))
     plan = np.stack([x_right, radius * np.sin(ang) if sign else 6.0 * t, np.full_like(t, 6.0)], axis=1)
-    drv = make_agent("vtgnet", checkpoint=checkpoints["vtgnet"])
+    # the same arc from wherever the vehicle is, every step: no world path that plan fusion could hold
+    drv = make_agent("vtgnet", checkpoint=checkpoints["vtgnet"], plan_fusion_s=0.0)
     drv.planner.step = lambda *a: TrajectoryOutput(torch.tensor(plan[None], dtype=torch.float32), None, None)
     speed, turned = _drive_from_rest(drv, 60)  # 4 s
     assert 4.5 < speed < 7.0
@@ -458,24 +459,3 @@ def test_the_agent_steers_along_the_fused_path(checkpoints):
     with pytest.raises(ValueError, match="time_constant_s must be >= 0"):
         make_agent("vtgnet", checkpoint=checkpoints["vtgnet"], plan_fusion_s=-0.1)
 
-
-def test_pose_only_fusion_moves_the_new_plan_without_bending_it():
-    """``pose_only``: after straight plans along the lane, a kicked plan bending left from 0.6 m left of
-    it is moved back towards the lane by (1 - alpha) of the way, keeping its own shape (the distances
-    between its points)."""
-    from agents.closed_loop.plan_fusion import PlanFusion
-
-    v, dt = 8.0, 1 / 15
-    fusion = PlanFusion(0.3, dt, pose_only=True)
-    for k in range(10):
-        fusion.update(_straight_plan(v), 0.0, v * dt * k, math.pi / 2)
-    t = TRAJECTORY_DT_S * np.arange(1, 23)
-    bend = np.stack([-0.05 * (v * t) ** 2 / 10, v * t, np.full_like(t, v)], axis=1)  # curving left
-    fused = fusion.update(bend, -0.6, v * dt * 10, math.pi / 2)
-    gaps = lambda p: np.linalg.norm(np.diff(p[:, :2], axis=0), axis=1)  # noqa: E731
-    np.testing.assert_allclose(gaps(fused), gaps(bend), atol=1e-9)  # a rigid motion of the new plan
-    alpha = 1 - math.exp(-dt / 0.3)
-    # the near points' centroid goes (1 - alpha) of the way to the earlier path's (x = +0.6 m, the lane)
-    np.testing.assert_allclose(fused[:11, :2].mean(axis=0), bend[:11, :2].mean(axis=0)
-                               + (1 - alpha) * (np.array([0.6, bend[:11, 1].mean()]) - bend[:11, :2].mean(axis=0)),
-                               atol=1e-9)

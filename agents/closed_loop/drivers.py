@@ -2,7 +2,8 @@
 
 * ``TrajectoryAgent``: a trajectory model (VTGNet or any model of ``agents.train``) plans 3 s ahead
   from the camera, the ego motion and the command; ``TrajectoryTracker`` (pure pursuit + PID, gains per
-  vehicle) drives along the plan. One CNN pass per control step (rolling feature buffer).
+  vehicle) drives along the plan, steering along its path blended with the last few plans'
+  (``PlanFusion``, ``plan_fusion_s``). One CNN pass per control step (rolling feature buffer).
 * ``ControlAgent``: an end-to-end control model (CILRS, CILRS++) maps the image, the speed and the
   command to steer, throttle and brake directly.
 
@@ -34,6 +35,11 @@ from agents.train.checkpoint import load_model
 from vtg_gym.agent import EpisodeDescription, describe
 from vtg_gym.routing.command import Command
 from vtg_gym.vehicles.spec import CAR
+
+
+#: The default ``plan_fusion_s`` [s]: on the 20-episode grid (seed 0) it reached the goal in 77 of 120
+#: episodes against 66 without (16 better, 5 worse); 1.0 s lagged in the car's turns (67).
+PLAN_FUSION_S = 0.3
 
 
 class TrajectoryAgent:
@@ -69,9 +75,8 @@ class TrajectoryAgent:
         driven is the usual one (dropout off), unfused (0: off). Windowed models only.
     plan_fusion_s: steer along a blend of this step's path and the earlier ones, each earlier plan's
         weight falling by 1/e per this many seconds (``agents.closed_loop.plan_fusion``: temporal
-        ensembling in the world frame; the speeds stay the new plan's) [s] (0: off, the new plan).
-    plan_fusion_pose_only: with ``plan_fusion_s``, blend only where the path lies, not its bends
-        (``PlanFusion(pose_only=True)``).
+        ensembling in the world frame; the speeds stay the new plan's) [s] (0: off, the new plan; the
+        default ``PLAN_FUSION_S``, measured in ``experiments/results/plan_fusion/``).
     tracker: overrides of the tracker's gains for every vehicle (``TrackerGains`` field -> value, e.g.
         ``{"profile_decel_min_m_s2": 1.0}``) on top of ``TRACKER_GAINS``; an unknown name is an error.
     """
@@ -82,8 +87,7 @@ class TrajectoryAgent:
     def __init__(self, checkpoint: str = "", threads: int = 1, safe_stop_sigma_m: float = 0.0,
                  release: str = "vtgnet", straight_history: bool = False, current_frame_only: bool = False,
                  fused: bool | None = None, tracker: dict[str, float] | None = None, cautious_sigmas: float = 0.0,
-                 speed_checkpoint: str = "", mc_dropout_samples: int = 0, plan_fusion_s: float = 0.0,
-                 plan_fusion_pose_only: bool = False):
+                 speed_checkpoint: str = "", mc_dropout_samples: int = 0, plan_fusion_s: float = PLAN_FUSION_S):
         if safe_stop_sigma_m < 0:
             raise ValueError(f"safe_stop_sigma_m must be >= 0 (0: off), got {safe_stop_sigma_m}")
         self.safe_stop_sigma_m = float(safe_stop_sigma_m)
@@ -93,7 +97,6 @@ class TrajectoryAgent:
         self.safe_stopping = False
         PlanFusion(plan_fusion_s, 1.0 / 15.0)  # a bad value fails here, not at the first reset
         self.plan_fusion_s = float(plan_fusion_s)
-        self.plan_fusion_pose_only = bool(plan_fusion_pose_only)
         self.tracker_overrides = dict(tracker or {})
         gains_for(CAR, self.tracker_overrides)  # a bad name fails here, not at the first reset
         torch.set_num_threads(int(threads))
@@ -132,8 +135,7 @@ class TrajectoryAgent:
         ``reset(env)``, is accepted too); the planner forgets its history."""
         desc = describe(episode)
         self.tracker = TrajectoryTracker(desc.vehicle, gains_for(desc.vehicle, self.tracker_overrides), dt_s=desc.dt_s)
-        self.fusion = PlanFusion(self.plan_fusion_s, desc.dt_s, self.tracker.gains.plan_origin_m,
-                                 self.plan_fusion_pose_only)
+        self.fusion = PlanFusion(self.plan_fusion_s, desc.dt_s, self.tracker.gains.plan_origin_m)
         self.yaw_rate = YawRate(desc.dt_s)
         self.planner.reset()
         if self.speed_planner is not None:

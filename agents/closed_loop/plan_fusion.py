@@ -33,16 +33,9 @@ class PlanFusion:
     dt_s: the control period [s].
     plan_origin_m: where the plans' origin lies ahead of the vehicle's origin (``TrackerGains.plan_origin_m``)
         [m]; the odometry ``(x, y, yaw)`` is the vehicle's.
-    pose_only: blend only the pose of the path, not its shape: the new plan is moved (rotated about
-        its near points' centroid and shifted) by ``1 - alpha`` of the rigid motion that lays its first
-        ``POSE_POINTS`` points onto the blend's, so the earlier plans hold where the path lies while its
-        bends stay the new plan's (an earlier plan's far points, re-timed into the near part, would
-        otherwise carry their own error there).
     """
 
-    POSE_POINTS = 11  # the first 1.5 s of a plan fix its pose
-
-    def __init__(self, time_constant_s: float, dt_s: float, plan_origin_m: float = 0.0, pose_only: bool = False):
+    def __init__(self, time_constant_s: float, dt_s: float, plan_origin_m: float = 0.0):
         if not 0 <= time_constant_s < math.inf:
             raise ValueError(f"time_constant_s must be >= 0 and finite (0: off), got {time_constant_s}")
         if not dt_s > 0:
@@ -50,7 +43,6 @@ class PlanFusion:
         self.time_constant_s = float(time_constant_s)
         self.alpha = 1.0 if time_constant_s == 0 else 1.0 - math.exp(-dt_s / time_constant_s)
         self.plan_origin_m = float(plan_origin_m)
-        self.pose_only = bool(pose_only)
         self.reset()
 
     def reset(self) -> None:
@@ -69,20 +61,9 @@ class PlanFusion:
             old = to_body_frame(self._world, origin, yaw)
             beyond = old[-1] + (old[-1] - old[-2])  # one point past the last, straight on
             old = 0.5 * (old + np.vstack([old[1:], beyond]))  # at the new plan's times
-            fused = self._move_towards(new, old) if self.pose_only else self.alpha * new + (1.0 - self.alpha) * old
+            fused = self.alpha * new + (1.0 - self.alpha) * old
         self._world = from_body_frame(fused, origin, yaw)
         out = plan.copy()
         out[:, :2] = fused - shift
         return out
 
-    def _move_towards(self, new: np.ndarray, old: np.ndarray) -> np.ndarray:
-        """``new`` moved by ``1 - alpha`` of the rigid motion (a 2-D Procrustes fit) that best lays its
-        first ``POSE_POINTS`` points onto ``old``'s."""
-        a, b = new[: self.POSE_POINTS], old[: self.POSE_POINTS]
-        ca, cb = a.mean(axis=0), b.mean(axis=0)
-        da, db = a - ca, b - cb
-        angle = math.atan2(float(np.sum(da[:, 0] * db[:, 1] - da[:, 1] * db[:, 0])), float(np.sum(da * db)))
-        k = 1.0 - self.alpha
-        c, s = math.cos(k * angle), math.sin(k * angle)
-        rot = np.array([[c, -s], [s, c]])
-        return (new - ca) @ rot.T + ca + k * (cb - ca)
