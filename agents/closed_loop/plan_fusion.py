@@ -12,8 +12,8 @@ at once.
 
 A plan's points are ``STRIDE`` control steps apart; one control step later the blend's point j lies
 at time ``2 j + 1`` steps ahead, halfway between the new plan's points j - 1 and j, so it is resampled
-at the new plan's times by averaging neighbours (the last with a point extrapolated one segment on), as
-``plan_signals.PlanJump`` compares plans.
+at the new plan's times by averaging neighbours (``plan_signals.one_step_later``, as ``PlanJump``
+compares plans).
 """
 
 from __future__ import annotations
@@ -22,6 +22,7 @@ import math
 
 import numpy as np
 
+from agents.closed_loop.plan_signals import one_step_later
 from vtg_gym.geometry import from_body_frame, to_body_frame
 
 
@@ -58,9 +59,7 @@ class PlanFusion:
         if self._world is None:
             fused = new
         else:
-            old = to_body_frame(self._world, origin, yaw)
-            beyond = old[-1] + (old[-1] - old[-2])  # one point past the last, straight on
-            old = 0.5 * (old + np.vstack([old[1:], beyond]))  # at the new plan's times
+            old = one_step_later(to_body_frame(self._world, origin, yaw))  # at the new plan's times
             fused = self.alpha * new + (1.0 - self.alpha) * old
         self._world = from_body_frame(fused, origin, yaw)
         out = plan.copy()

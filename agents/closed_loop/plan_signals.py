@@ -17,6 +17,16 @@ from vtg_gym.geometry import from_body_frame, to_body_frame
 NEAR_POINTS = 11
 
 
+def one_step_later(points: np.ndarray) -> np.ndarray:
+    """[N, 2] points of a plan made one control step ago -> the same path at the times of this step's plan.
+
+    Its point j (0-based) lies ``2 (j + 1) - 1`` steps ahead now, this step's point i ``2 (i + 1)``: halfway
+    between its points i and i + 1 (the last one extrapolated one segment on, straight)."""
+    points = np.asarray(points, float)
+    beyond = points[-1] + (points[-1] - points[-2])
+    return 0.5 * (points + np.vstack([points[1:], beyond]))
+
+
 class PlanJump:
     """``update(plan_xy [22,2], x, y, yaw)`` -> the mean distance [m] between this plan and the
     previous one over the first ``points`` points, or None at an episode's first step."""
@@ -32,9 +42,7 @@ class PlanJump:
         origin = np.array([x, y])
         jump = None
         if self.previous is not None:
-            # previous point j (0-based) is at t-1 + 2(j+1) steps; current point i at t + 2(i+1):
-            # halfway between previous points i and i+1
-            between = 0.5 * (self.previous[:-1] + self.previous[1:])[: self.points]
+            between = one_step_later(self.previous)[:-1][: self.points]  # no extrapolated point
             now = np.asarray(plan_xy, float)[: len(between)]
             jump = float(np.linalg.norm(to_body_frame(between, origin, yaw) - now, axis=1).mean())
         self.previous = from_body_frame(np.asarray(plan_xy, float), origin, yaw)
