@@ -52,6 +52,8 @@ class ReactionTimeConfig:
     """Seconds before the collision to look for the expert's warning [s]."""
     margin: float = 1.0
     """A plan or limit this much below the current speed counts as slowing [m/s]."""
+    task: str = ""
+    """Only the tasks whose name contains this ('' = every task; e.g. NewVehicle-Dynamic)."""
     limit: int = 0
     """Replay at most this many collisions per class, in task and index order (0: all)."""
     out: str = ""
@@ -69,10 +71,13 @@ class ReactionTimeConfig:
             raise ValueError(f"--limit must be >= 0 (0: all), got {self.limit}")
 
 
-def collision_episodes(run: Path, classes: tuple[str, ...], limit: int = 0) -> list[dict]:
-    """The run's episode results that ended in a collision of ``classes``, in task and index order."""
+def collision_episodes(run: Path, classes: tuple[str, ...], limit: int = 0, task: str = "") -> list[dict]:
+    """The run's episode results that ended in a collision of ``classes``, in task and index order; only
+    the tasks whose name contains ``task``."""
     found: dict[str, list[dict]] = {c: [] for c in classes}
     for f in sorted((run / "episodes").glob("*/ep_*.json")):
+        if task not in f.parent.name:
+            continue
         ep = json.loads(f.read_text())
         if ep.get("outcome") == "collision" and ep.get("collision") in found:
             found[ep["collision"]].append(ep)
@@ -147,7 +152,8 @@ def _pct(k: int, n: int) -> str:
 
 
 def render(summary: dict[str, dict], cfg: dict) -> str:
-    lines = [f"Replayed collisions of `{cfg['run']}` with the expert shadowing (window {cfg['window']} s, "
+    where = f" (tasks containing `{cfg['task']}`)" if cfg.get("task") else ""
+    lines = [f"Replayed collisions of `{cfg['run']}`{where} with the expert shadowing (window {cfg['window']} s, "
              f"margin {cfg['margin']} m/s). `warned`: the expert wanted to slow for traffic before the impact; "
              "`lead`: how long before (median); `hard`: it needed braking beyond comfortable at once; "
              "`plan slowed`: the agent's plan slowed by the margin after the warning, `halved`: to under half the "
@@ -196,9 +202,10 @@ def main(argv: list[str] | None = None) -> int:
         print(f"error: {cfg.run} is not a benchmark output directory (no benchmark.json)", file=sys.stderr)
         return 2
     bench_doc = json.loads((run / "benchmark.json").read_text())
-    episodes = collision_episodes(run, tuple(cfg.classes), cfg.limit)
+    episodes = collision_episodes(run, tuple(cfg.classes), cfg.limit, cfg.task)
     if not episodes:
-        print(f"error: {cfg.run} has no {' or '.join(cfg.classes)} collisions to replay", file=sys.stderr)
+        where = f" in tasks containing {cfg.task!r}" if cfg.task else ""
+        print(f"error: {cfg.run} has no {' or '.join(cfg.classes)} collisions{where} to replay", file=sys.stderr)
         return 2
     keep = Path(cfg.out) / "episodes" if cfg.out else None
     records = []
@@ -216,7 +223,8 @@ def main(argv: list[str] | None = None) -> int:
               f"warned {rec['warning']}, lead {rec['lead_s']:.2f} s, plan responded {rec['responded']}"
               + ("" if rec["replay_matches"] else f"; replay ended {rec['replay_outcome']} (left out)"),
               flush=True)
-    conf = {"run": portable(cfg.run), "window": cfg.window, "margin": cfg.margin, "classes": list(cfg.classes)}
+    conf = {"run": portable(cfg.run), "window": cfg.window, "margin": cfg.margin, "classes": list(cfg.classes),
+            "task": cfg.task}
     summary = summarize(records)
     text = render(summary, conf)
     print()

@@ -17,7 +17,9 @@ noise is active, and written per step to ``--out``:
 * (in ``--out`` only) the slowest point of each plan [m/s], and the expert's obstacle decision: the
   speed the obstacles allow [m/s], the distance to the nearest blocker [m], why (``path``, ``sweep``,
   ``yield``, ``gate``), for whom (``pedestrian``, ``vehicle``) and the braking beyond comfortable it
-  needs [m/s^2] (``experiments.reaction_time`` reads these).
+  needs [m/s^2] (``experiments.reaction_time`` reads these); for agents with a tracker, the plan's speed
+  at the tracker's preview (``plan_v_preview``, its speed target before any limit) [m/s] and the speed
+  controller's integrated error (``speed_integral_m``) [m].
 
 The outcome at the end is the benchmark's for the same episode. Per command, the mean |x difference|
 at 1.1 s says where the plan leaves the expert's.
@@ -29,16 +31,20 @@ import csv
 import math
 import sys
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from vtg_gym.expert.agent import ExpertDecision
 
+if TYPE_CHECKING:
+    from agents.closed_loop.tracker import TrajectoryTracker
+
 POINT_1S = 7  # the plan's point 16 control steps ahead (about 1.1 s at 15 Hz)
 COLUMNS = ("time_s", "command", "lane_offset_m", "heading_error_deg", "speed_m_s", "noise", "steer", "throttle",
            "brake", "plan_x_1s", "expert_x_1s", "plan_x_3s", "expert_x_3s", "plan_v_1s", "expert_v_1s", "sigma_m",
            "plan_v_min", "expert_v_min", "expert_obstacle_limit_m_s", "expert_obstacle_distance_m", "expert_reason",
-           "expert_blocker", "expert_hard_decel_m_s2")
+           "expert_blocker", "expert_hard_decel_m_s2", "plan_v_preview", "speed_integral_m")
 
 
 @dataclass
@@ -75,10 +81,14 @@ class ReplayConfig:
 
 
 def step_row(obs: dict, info: dict, action: np.ndarray, plan: np.ndarray | None, expert_plan: np.ndarray,
-             sigma: float | None, decision: ExpertDecision | None = None) -> dict[str, float | str]:
+             sigma: float | None, decision: ExpertDecision | None = None,
+             tracker: TrajectoryTracker | None = None) -> dict[str, float | str]:
     """One step's columns (``COLUMNS``); plan columns are NaN for an agent without a plan. ``decision``:
     the shadowing expert's at this step (its obstacle limit, why, for whom, and the braking beyond
-    comfortable it needs; NaN / '' without one)."""
+    comfortable it needs; NaN / '' without one). ``tracker``: the agent's, after it acted: the plan's
+    speed at its preview (``plan_v_preview``, the speed target before any limit) and its speed
+    controller's integrated error (``speed_integral_m``; ``ki_per_s2`` times it is added to the
+    acceleration asked for); NaN without one."""
     nan = math.nan
     row = {"time_s": float(info["time_s"]), "command": int(obs["command"]),
            "lane_offset_m": float(info["lane_offset_m"]), "heading_error_deg": math.degrees(info["heading_error_rad"]),
@@ -96,6 +106,9 @@ def step_row(obs: dict, info: dict, action: np.ndarray, plan: np.ndarray | None,
                expert_reason=d.reason if d else "",
                expert_blocker=d.blocker.kind.name.lower() if d and d.blocker is not None else "",
                expert_hard_decel_m_s2=float(d.required_decel_m_s2) if d else nan)
+    tracked = tracker is not None and has
+    row.update(plan_v_preview=float(tracker.target_speed(plan, row["speed_m_s"])) if tracked else nan,
+               speed_integral_m=float(tracker.speed.integral) if tracker is not None else nan)
     return row
 
 
@@ -143,7 +156,7 @@ def replay(cfg: ReplayConfig, echo=print, bench=None) -> tuple[dict, list[dict[s
             action = np.asarray(agent.act(obs, info), dtype=float)
             expert.act(obs, info)
             row = step_row(obs, info, action, getattr(agent, "last_plan", None), expert.plan(),
-                           getattr(agent, "last_uncertainty", None), expert.last)
+                           getattr(agent, "last_uncertainty", None), expert.last, getattr(agent, "tracker", None))
             rows.append(row)
             if (len(rows) - 1) % cfg.every == 0 or row["noise"]:
                 echo(format_row(row))

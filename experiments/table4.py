@@ -7,6 +7,8 @@ Each agent runs the full grid (6 tasks) with ``python -m vtg_gym.benchmark`` int
 are copied next to ``OUT/table4.md``: success % per task with 95% Wilson intervals, route completion
 and outcomes by class, the paper's rows (CARLA) for reference, and our VTGNet against the paper's row
 column by column. Learned agents use the released checkpoints unless ``--checkpoint NAME=PATH``.
+``OUT/<agent>/run.json`` records the benchmark's settings and the arguments the agent was built with,
+its defaults included (``vtg_gym.agent.agent_arguments``), since a default may change later.
 Where ``OUT`` already holds a row of the agent (the committed one, say), the new row is first paired
 with it episode by episode and the comparison printed (``experiments.compare_runs``): is it better, or
 only other episodes' luck?
@@ -25,6 +27,7 @@ from experiments.compare_runs import compare, episode_rows
 from experiments.compare_runs import render as render_comparison
 from experiments.kept_rows import kept_rows, table_order
 from experiments.paths import portable
+from vtg_gym.agent import agent_arguments
 from vtg_gym.benchmark.metrics import format_table
 from vtg_gym.benchmark.runner import BenchmarkConfig, run_benchmark
 from vtg_gym.benchmark.paper import COLUMNS, PAPER_TABLE4, column_title, grid_markdown
@@ -155,9 +158,12 @@ def main(argv: list[str] | None = None) -> int:
         doc = cfg.to_json()
         if "checkpoint" in doc["agent_kwargs"]:
             doc["agent_kwargs"]["checkpoint"] = portable(doc["agent_kwargs"]["checkpoint"])
+        arguments = agent_arguments(agent, kwargs)  # the defaults it drove with, which may change later
+        if arguments.get("checkpoint"):
+            arguments["checkpoint"] = portable(arguments["checkpoint"])
         (out / agent / "run.json").write_text(json.dumps(
-            {"benchmark": doc, "wall_s_this_invocation": round(wall, 1), "wall_s_total": round(walls[agent], 1)},
-            indent=2))
+            {"benchmark": doc, "agent_arguments": arguments, "wall_s_this_invocation": round(wall, 1),
+             "wall_s_total": round(walls[agent], 1)}, indent=2, default=repr))
     order = table_order(out, "table4.md", list(results)) if args.keep else list(results)
     results = {label: results[label] for label in order}
     text = render(results, {label: walls[label] for label in order}, args.episodes_per_task)

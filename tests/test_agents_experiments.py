@@ -1,5 +1,6 @@
 import re
 
+import numpy as np
 import pytest
 
 from agents_helpers import fixture_dataset, scratch_dir, single_thread  # noqa: F401
@@ -127,6 +128,13 @@ def test_replay_episode_puts_the_experts_plan_beside_the_agents(capsys):
     assert tuple(rows[0]) == COLUMNS and len(rows) > 100
     assert all(r["plan_x_1s"] == r["expert_x_1s"] for r in rows)
     assert sum(int(r["noise"]) for r in rows) > 0  # the benchmark's AddNoise drove with it
+    from agents.closed_loop.tracker import TRACKER_GAINS
+
+    gains = TRACKER_GAINS["car"]
+    preview = np.array([float(r["plan_v_preview"]) for r in rows])
+    integral = np.array([float(r["speed_integral_m"]) for r in rows])
+    assert np.all((preview >= 0) & (preview <= gains.max_speed_m_s + 1e-9)) and preview[0] > 0  # it pulls away
+    assert np.all(np.abs(integral) <= gains.integral_limit_m) and np.any(integral != 0)
     for bad, message in ((argv[:3] + ["7"] + argv[4:], "--index must be in 0..4 (--episodes-per-task 5), got 7"),
                          (["--task", "Nowhere", "--index", "0"], "unknown task 'Nowhere'; tasks are")):
         with pytest.raises(SystemExit):

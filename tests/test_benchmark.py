@@ -6,7 +6,7 @@ import json
 import numpy as np
 import pytest
 
-from vtg_gym.agent import agent_spec, available_agents, make_agent, register_agent
+from vtg_gym.agent import agent_arguments, agent_spec, available_agents, make_agent, register_agent
 from vtg_gym.benchmark.cli import main
 from vtg_gym.benchmark.metrics import aggregate, format_table, sign_test, wilson_interval
 from vtg_gym.benchmark.runner import BenchmarkConfig, BenchmarkError, run_benchmark
@@ -102,6 +102,19 @@ def test_registry(tmp_path):
     with pytest.raises(TypeError, match="Agent protocol"):
         register_agent("broken-test", lambda: object(), overwrite=True)
         make_agent("broken-test")
+
+
+def test_agent_arguments_name_the_defaults_a_run_drives_with():
+    from agents.closed_loop.drivers import PLAN_FUSION_S
+
+    args = agent_arguments("vtgnet")
+    assert args["plan_fusion_s"] == PLAN_FUSION_S and args["checkpoint"] == "" and args["tracker"] is None
+    assert list(args)[:2] == ["checkpoint", "threads"]  # the factory's order
+    assert agent_arguments("vtgnet", {"plan_fusion_s": 0})["plan_fusion_s"] == 0
+    assert agent_arguments("vtg_gym.expert:ExpertAgent", {"lookahead_min_m": 2.5}) == {"config": None,
+                                                                                       "lookahead_min_m": 2.5}
+    with pytest.raises(TypeError, match="takes \\['checkpoint', 'threads'.*'bogus'"):
+        agent_arguments("vtgnet", {"bogus": 1})
 
 
 def test_benchmark_run_results_and_resume(tmp_path, capsys):

@@ -87,6 +87,36 @@ def test_profile_braking_reaches_each_planned_speed_where_the_plan_says():
     assert above.act(plan, 10.0)[2] == pytest.approx(default[2])  # below the threshold: the PI alone
 
 
+def test_slowdown_braking_follows_the_rate_a_late_slowing_plan_asks_for():
+    """A plan that slows from 10 to 5 m/s with its slowdown late (quadratic in time): followed 0.4 s ahead
+    it still gets throttle. With slowdown_decel_min_m_s2 the tracker brakes at the plan's mean rate to its
+    points at least slowdown_from_s ahead; a plan a little below the current speed everywhere (the
+    learned plan's start) is no slowdown; below the pull-away speed it is off; bad values are refused."""
+    t = np.arange(1, 23) * TRAJECTORY_DT_S
+    v = 10.0 - 5.0 * (t / t[-1]) ** 2
+    plan = np.stack([np.zeros(22), np.cumsum(v * TRAJECTORY_DT_S), v], 1)
+    car = VEHICLES["car"]
+    on = TrajectoryTracker(car, gains_for(car, {"slowdown_decel_min_m_s2": 1.0}))
+    rate = on.slowdown_decel(plan, 10.0)
+    assert rate == pytest.approx(max((10.0 - vi) / ti for vi, ti in zip(v, t) if ti >= 1.0 - 1e-9))
+    default = TrajectoryTracker(car).act(plan, 10.0)
+    assert default[1] > 0.0 and default[2] == 0.0  # the late slowdown is not followed
+    braked = on.act(plan, 10.0)
+    assert braked[1] == 0.0 and braked[2] == pytest.approx((rate - car.coast_decel_m_s2) / car.max_brake_m_s2)
+    near = plan.copy()
+    near[:, 2] = 9.7  # 0.3 m/s below the speed throughout: 0.3 m/s^2 at most, under the threshold
+    assert on.slowdown_decel(near, 10.0) == pytest.approx(0.3 / 1.0667, rel=1e-3)
+    fresh = TrajectoryTracker(car, gains_for(car, {"slowdown_decel_min_m_s2": 1.0}))
+    assert fresh.act(near, 10.0) == pytest.approx(TrajectoryTracker(car).act(near, 10.0))
+    slow = plan * [1, 0.15, 0.15]  # 1.5 m/s slowing to 0.75: pulling away, not braking for the plan
+    assert TrajectoryTracker(car, gains_for(car, {"slowdown_decel_min_m_s2": 0.1})).act(slow, 1.5) == pytest.approx(
+        TrajectoryTracker(car).act(slow, 1.5))
+    for bad, message in (({"slowdown_decel_min_m_s2": -1.0}, "slowdown_decel_min_m_s2 must be >= 0"),
+                         ({"slowdown_from_s": 4.0}, "slowdown_from_s must be in \\(0, 2.93\\] s")):
+        with pytest.raises(ValueError, match=message):
+            gains_for(car, bad)
+
+
 def test_urgent_slowdown_targets_the_plans_slowest_point_at_once():
     """A plan that slows from 10 to 7 m/s only 2-3 s ahead: the default tracker holds about the speed 0.4 s
     ahead; with urgent_slowdown_m_s below the 3 m/s drop the target is 7 m/s now (it brakes), above it
@@ -456,6 +486,6 @@ def test_the_agent_steers_along_the_fused_path(checkpoints):
             a = drv.act(obs, {})
         steer[tau] = float(a[0])
     assert steer[0.0] > steer[0.5] > 0.0, steer  # left positive
-    with pytest.raises(ValueError, match="time_constant_s must be >= 0"):
+    with pytest.raises(ValueError, match="plan_fusion_s must be >= 0"):
         make_agent("vtgnet", checkpoint=checkpoints["vtgnet"], plan_fusion_s=-0.1)
 

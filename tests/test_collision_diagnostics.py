@@ -151,6 +151,10 @@ def test_reaction_time_replays_the_run_and_leaves_out_a_replay_that_ends_otherwi
     kept.write_text(kept.read_text().replace('"replay_outcome": "success/none"', '"replay_outcome": "kept/file"'))
     assert main(["--run", str(run), "--out", str(out)]) == 0
     assert "replay ended kept/file" in capsys.readouterr().out  # read back, not replayed
+    assert main(["--run", str(run), "--out", str(out), "--task", "TrainingConditions-Dyn"]) == 0
+    assert "(tasks containing `TrainingConditions-Dyn`)" in (out / "reaction_time.md").read_text()
+    assert main(["--run", str(run), "--task", "NewVehicle-Dynamic"]) == 2  # the run has none there
+    assert "has no pedestrian or vehicle collisions in tasks containing 'NewVehicle-Dynamic'" in capsys.readouterr().err
 
 
 def test_reaction_time_errors_name_the_problem(tmp_path, capsys):

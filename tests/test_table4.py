@@ -31,6 +31,7 @@ def test_table4_on_a_tiny_expert_run(tmp_path, capsys):
     assert (out / "table4.md").read_text().split("Wall time")[0] == text.split("Wall time")[0]
     run = json.loads((out / "expert" / "run.json").read_text())  # the rerun ran nothing; the total stays
     assert run["wall_s_this_invocation"] == 0.0 and run["wall_s_total"] > 0
+    assert run["agent_arguments"] == {"config": None}  # the expert's defaults, recorded beside the benchmark's
     assert float((runs / "expert" / "wall_s_total.txt").read_text()) == run["wall_s_total"]
 
 

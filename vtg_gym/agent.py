@@ -39,6 +39,7 @@ module-level callable.
 from __future__ import annotations
 
 import importlib
+import inspect
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any, Protocol, Union, runtime_checkable
@@ -197,6 +198,31 @@ def agent_spec(name: str) -> str:
         raise ValueError(f"agent {name!r} is registered with {factory!r}, which worker processes cannot import; "
                          "register a module-level function or class, or a 'module:attribute' string")
     return f"{module}:{qualname}"
+
+
+def agent_arguments(name: str, kwargs: dict[str, Any] | None = None) -> dict[str, Any]:
+    """The arguments ``make_agent(name, **kwargs)`` builds the agent with: ``kwargs`` over the factory's
+    defaults, in its signature's order. A run's record names these rather than ``kwargs`` alone, since a
+    default (say the trajectory agents' ``plan_fusion_s``) may change between versions of the suite.
+
+    An argument the factory does not take is a TypeError naming the ones it does; a factory that takes
+    ``**kwargs`` gets the extra names as they are.
+    """
+    kwargs = dict(kwargs or {})
+    signature = inspect.signature(resolve_factory(name))
+    try:
+        bound = signature.bind_partial(**kwargs)
+    except TypeError as e:
+        accepted = [p for p in signature.parameters if signature.parameters[p].kind is not inspect.Parameter.VAR_KEYWORD]
+        raise TypeError(f"agent {name!r} takes {accepted}; {e}") from e
+    bound.apply_defaults()
+    out: dict[str, Any] = {}
+    for key, value in bound.arguments.items():
+        if signature.parameters[key].kind is inspect.Parameter.VAR_KEYWORD:
+            out.update(value)
+        elif signature.parameters[key].kind is not inspect.Parameter.VAR_POSITIONAL:
+            out[key] = value
+    return out
 
 
 def make_agent(name: str, **kwargs: Any) -> Agent:

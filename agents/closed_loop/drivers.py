@@ -95,8 +95,7 @@ class TrajectoryAgent:
             raise ValueError(f"cautious_sigmas must be >= 0 (0: off), got {cautious_sigmas}")
         self.cautious_sigmas = float(cautious_sigmas)
         self.safe_stopping = False
-        PlanFusion(plan_fusion_s, 1.0 / 15.0)  # a bad value fails here, not at the first reset
-        self.plan_fusion_s = float(plan_fusion_s)
+        self.plan_fusion_s = PlanFusion.check_time_constant(plan_fusion_s, "plan_fusion_s")  # here, not at reset
         self.tracker_overrides = dict(tracker or {})
         gains_for(CAR, self.tracker_overrides)  # a bad name fails here, not at the first reset
         torch.set_num_threads(int(threads))

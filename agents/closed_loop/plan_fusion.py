@@ -37,14 +37,20 @@ class PlanFusion:
     """
 
     def __init__(self, time_constant_s: float, dt_s: float, plan_origin_m: float = 0.0):
-        if not 0 <= time_constant_s < math.inf:
-            raise ValueError(f"time_constant_s must be >= 0 and finite (0: off), got {time_constant_s}")
+        time_constant_s = self.check_time_constant(time_constant_s)
         if not dt_s > 0:
             raise ValueError(f"dt_s must be > 0, got {dt_s}")
-        self.time_constant_s = float(time_constant_s)
+        self.time_constant_s = time_constant_s
         self.alpha = 1.0 if time_constant_s == 0 else 1.0 - math.exp(-dt_s / time_constant_s)
         self.plan_origin_m = float(plan_origin_m)
         self.reset()
+
+    @staticmethod
+    def check_time_constant(time_constant_s: float, name: str = "time_constant_s") -> float:
+        """``time_constant_s`` as a float, or a ValueError that calls it ``name`` and names the valid values."""
+        if not 0 <= time_constant_s < math.inf:
+            raise ValueError(f"{name} must be >= 0 and finite (0: off), got {time_constant_s}")
+        return float(time_constant_s)
 
     def reset(self) -> None:
         self._world: np.ndarray | None = None  # the blended path's points in the world frame

@@ -39,7 +39,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from agents.trajectory.spec import CONTROL_HZ, STRIDE
+from agents.trajectory.spec import CONTROL_HZ, FUTURE_POINTS, STRIDE
 from vtg_gym.expert.longitudinal import SpeedController
 from vtg_gym.geometry import pure_pursuit
 from vtg_gym.vehicles.spec import CAR, MOTORCYCLE, VehicleSpec
@@ -73,6 +73,16 @@ class TrackerGains:
         planned speed, ``(v^2 - v_i^2) / (2 s_i)`` over the distance ``s_i`` to it, needs more
         deceleration than this, the tracker brakes at least that hard (inf: off; only the plan's stop
         and its speed ``speed_preview_s`` ahead are followed) [m/s^2].
+    slowdown_decel_min_m_s2: follow the plan's slowdown at the rate it plans from now: where its mean
+        deceleration from the current speed to a point at least ``slowdown_from_s`` ahead,
+        ``(v - v_i) / t_i``, exceeds this, the tracker brakes at least at that rate while faster than
+        ``pull_away_speed_m_s`` (inf: off). A learned plan starts at about the current speed and puts its
+        slowdown late; followed ``speed_preview_s`` ahead, each next plan starts again from the speed the
+        vehicle kept, so it slows far less than every plan asks: the motorcycle hit the vehicles it
+        followed at 7.4 m/s where its plans had slowed to 4.7 (``experiments/results/speed_tracking``).
+        Unlike ``profile_decel_min_m_s2``, whose distance to the first points is a few decimetres, this
+        rate is not set off by a first point a little below the current speed [m/s^2].
+    slowdown_from_s: the nearest plan point that rate is read to [s].
     urgent_slowdown_m_s: act at once on a plan that slows: where its slowest point is more than this
         below the current speed, that point's speed is the target now, not where the plan reaches it
         (inf: off). A learned plan that sees a walker step out hedges: its slowest point drops to
@@ -111,6 +121,8 @@ class TrackerGains:
     stop_speed_m_s: float = 0.3
     plan_origin_m: float = 0.0
     profile_decel_min_m_s2: float = math.inf
+    slowdown_decel_min_m_s2: float = math.inf
+    slowdown_from_s: float = 1.0
     urgent_slowdown_m_s: float = math.inf
     commit_stop_end_speed_m_s: float = 0.0
     commit_stop_decel_m_s2: float = 4.0
@@ -123,6 +135,11 @@ class TrackerGains:
     def __post_init__(self) -> None:
         if not self.profile_decel_min_m_s2 >= 0:
             raise ValueError(f"profile_decel_min_m_s2 must be >= 0 (inf: off), got {self.profile_decel_min_m_s2}")
+        if not self.slowdown_decel_min_m_s2 >= 0:
+            raise ValueError(f"slowdown_decel_min_m_s2 must be >= 0 (inf: off), got {self.slowdown_decel_min_m_s2}")
+        if not 0 < self.slowdown_from_s <= TRAJECTORY_DT_S * FUTURE_POINTS:
+            raise ValueError(f"slowdown_from_s must be in (0, {TRAJECTORY_DT_S * FUTURE_POINTS:.2f}] s (the plan's "
+                             f"horizon), got {self.slowdown_from_s}")
         if not self.urgent_slowdown_m_s > 0:
             raise ValueError(f"urgent_slowdown_m_s must be > 0 (inf: off), got {self.urgent_slowdown_m_s}")
         if not 0 <= self.commit_stop_end_speed_m_s < math.inf:
@@ -296,6 +313,15 @@ class TrajectoryTracker:
             return 0.0
         return float(np.max((speed * speed - v[slower] ** 2) / (2.0 * np.maximum(s[slower], 0.05))))
 
+    def slowdown_decel(self, trajectory: np.ndarray, speed: float) -> float:
+        """The plan's largest mean deceleration [m/s^2] from ``speed`` to its points at least
+        ``slowdown_from_s`` ahead, ``(speed - v_i) / t_i`` (0 when none is slower)."""
+        traj = np.asarray(trajectory, dtype=float)
+        t = TRAJECTORY_DT_S * np.arange(1, len(traj) + 1)
+        far = t >= self.gains.slowdown_from_s - 1e-9
+        rate = (speed - np.maximum(traj[far, 2], 0.0)) / t[far]
+        return max(float(rate.max()), 0.0) if far.any() else 0.0
+
     def act(self, trajectory: np.ndarray, speed: float, yaw_rate: float = 0.0,
             speed_plan: np.ndarray | None = None, turning: bool = False) -> np.ndarray:
         """Steer along ``trajectory``; control the speed along ``speed_plan`` (another plan of the same
@@ -325,5 +351,9 @@ class TrajectoryTracker:
             profile = self.profile_decel(trajectory, speed)
             if profile > self.gains.profile_decel_min_m_s2:
                 min_decel = max(min_decel, profile)
+        if math.isfinite(self.gains.slowdown_decel_min_m_s2) and speed > self.gains.pull_away_speed_m_s:
+            rate = self.slowdown_decel(trajectory, speed)
+            if rate > self.gains.slowdown_decel_min_m_s2:
+                min_decel = max(min_decel, rate)
         throttle, brake = self.speed.control(target, speed, self.dt_s, min_decel=min_decel)
         return np.array([steer, throttle, brake], dtype=np.float32)
