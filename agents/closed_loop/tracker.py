@@ -81,7 +81,9 @@ class TrackerGains:
         vehicle kept, so it slows far less than every plan asks: the motorcycle hit the vehicles it
         followed at 7.4 m/s where its plans had slowed to 4.7 (``experiments/results/speed_tracking``).
         Unlike ``profile_decel_min_m_s2``, whose distance to the first points is a few decimetres, this
-        rate is not set off by a first point a little below the current speed [m/s^2].
+        rate is not set off by a first point a little below the current speed. At 1.0 it drove 59 of the
+        20-episode grid's 120 against 77: the network plans worse when driven slower than it planned
+        (its turns cut deeper, more walkers met) [m/s^2].
     slowdown_from_s: the nearest plan point that rate is read to [s].
     urgent_slowdown_m_s: act at once on a plan that slows: where its slowest point is more than this
         below the current speed, that point's speed is the target now, not where the plan reaches it
@@ -319,8 +321,9 @@ class TrajectoryTracker:
         traj = np.asarray(trajectory, dtype=float)
         t = TRAJECTORY_DT_S * np.arange(1, len(traj) + 1)
         far = t >= self.gains.slowdown_from_s - 1e-9
-        rate = (speed - np.maximum(traj[far, 2], 0.0)) / t[far]
-        return max(float(rate.max()), 0.0) if far.any() else 0.0
+        if not far.any():
+            return 0.0
+        return max(float(np.max((speed - np.maximum(traj[far, 2], 0.0)) / t[far])), 0.0)
 
     def act(self, trajectory: np.ndarray, speed: float, yaw_rate: float = 0.0,
             speed_plan: np.ndarray | None = None, turning: bool = False) -> np.ndarray:
