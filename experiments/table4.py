@@ -156,11 +156,10 @@ def main(argv: list[str] | None = None) -> int:
             print("interrupted: rerun the same command to continue", file=sys.stderr)
             return 130
         doc = cfg.to_json()
-        if "checkpoint" in doc["agent_kwargs"]:
-            doc["agent_kwargs"]["checkpoint"] = portable(doc["agent_kwargs"]["checkpoint"])
         arguments = agent_arguments(agent, kwargs)  # the defaults it drove with, which may change later
-        if arguments.get("checkpoint"):
-            arguments["checkpoint"] = portable(arguments["checkpoint"])
+        for record in (doc["agent_kwargs"], arguments):  # no machine paths in the results
+            if record.get("checkpoint"):
+                record["checkpoint"] = portable(record["checkpoint"])
         (out / agent / "run.json").write_text(json.dumps(
             {"benchmark": doc, "agent_arguments": arguments, "wall_s_this_invocation": round(wall, 1),
              "wall_s_total": round(walls[agent], 1)}, indent=2, default=repr))

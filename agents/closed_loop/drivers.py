@@ -24,7 +24,7 @@ import torch
 
 from agents.closed_loop.plan_fusion import PlanFusion
 from agents.closed_loop.plan_signals import NEAR_POINTS, PlanJump
-from agents.closed_loop.tracker import TRAJECTORY_DT_S, TrajectoryTracker, YawRate, gains_for
+from agents.closed_loop.tracker import TrajectoryTracker, YawRate, gains_for, point_times
 from agents.data.frames import to_model_frames
 from agents.driving.fused_vtgnet import can_fuse
 from agents.driving.mc_dropout import McDropoutPlanner
@@ -173,7 +173,7 @@ class TrajectoryAgent:
         self.safe_stopping = bool(self.safe_stop_sigma_m and uncertainty is not None
                                   and uncertainty > self.safe_stop_sigma_m)
         if self.safe_stopping:  # the plan's path, at speeds that brake to a stop along it
-            t = TRAJECTORY_DT_S * np.arange(1, len(speed_plan) + 1)
+            t = point_times(len(speed_plan))
             speed_plan[:, 2] = np.maximum(speed - self.SAFE_STOP_DECEL_M_S2 * t, 0.0)
         turning = int(obs["command"]) in (Command.LEFT, Command.RIGHT)
         path = self.fusion.update(plan, x, y, yaw)

@@ -47,6 +47,11 @@ from vtg_gym.vehicles.spec import CAR, MOTORCYCLE, VehicleSpec
 TRAJECTORY_DT_S = STRIDE / CONTROL_HZ  # seconds between a plan's points
 
 
+def point_times(n: int) -> np.ndarray:
+    """The times [s] of a plan's ``n`` points after its origin: ``TRAJECTORY_DT_S``, 2 ``TRAJECTORY_DT_S``, ..."""
+    return TRAJECTORY_DT_S * np.arange(1, n + 1)
+
+
 @dataclass(frozen=True)
 class TrackerGains:
     """Gains of the trajectory tracker for one vehicle.
@@ -264,7 +269,7 @@ class TrajectoryTracker:
         """The plan's speed ``speed_preview_s`` ahead (``pull_away_preview_s`` below
         ``pull_away_speed_m_s``), within [0, max_speed_m_s] [m/s]."""
         g = self.gains
-        t = TRAJECTORY_DT_S * np.arange(1, len(trajectory) + 1)
+        t = point_times(len(trajectory))
         preview = g.pull_away_preview_s if speed < g.pull_away_speed_m_s else g.speed_preview_s
         v = float(np.interp(preview, t, np.asarray(trajectory, dtype=float)[:, 2]))
         return min(max(v, 0.0), g.max_speed_m_s)
@@ -319,7 +324,7 @@ class TrajectoryTracker:
         """The plan's largest mean deceleration [m/s^2] from ``speed`` to its points at least
         ``slowdown_from_s`` ahead, ``(speed - v_i) / t_i`` (0 when none is slower)."""
         traj = np.asarray(trajectory, dtype=float)
-        t = TRAJECTORY_DT_S * np.arange(1, len(traj) + 1)
+        t = point_times(len(traj))
         far = t >= self.gains.slowdown_from_s - 1e-9
         if not far.any():
             return 0.0
