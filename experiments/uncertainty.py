@@ -14,8 +14,10 @@
    successful driving in which sigma is above the threshold: what a signal that knows nothing would flag.
    With DATA, the same at several quantiles (``SWEEP_QUANTILES``): the warning's trade-off; and sigma by
    speed, against where the failures' last 2 s fall. ``--signals``: the same trade-off for other traced
-   signals (``SIGNALS``: the near-term lateral sigma, the plan's jump between steps), at quantiles of
-   each over the run's own successful driving.
+   signals (``SIGNALS``: the near-term lateral sigma, the speed's sigma, the plan's jump between steps,
+   the spread of Monte Carlo dropout or of an ensemble), at quantiles of each over the run's own
+   successful driving; with ``--signal-threshold-run`` (a validation run of another benchmark seed)
+   also at a held-out threshold, each signal's ``--quantile`` over that run's successful driving.
 4. **Safe-stop** (``--safe-stop-run``: the same episodes with ``--agent-kwargs '{"safe_stop_sigma_m": T}'``,
    i.e. the same benchmark seed and ``--episodes-per-task``; a run of other weathers is refused):
    failures prevented (failed without, succeeded with) and the episodes it turned into timeouts.
@@ -158,8 +160,20 @@ def sweep(eps: dict[str, dict], sigma: np.ndarray, window_s: float) -> list[dict
 
 #: The per-step signals of ``agents.closed_loop.TrajectoryAgent.signals`` that can warn of a failure.
 SIGNALS = {"sigma_m": "sigma, x and y, all 22 points (m)", "sigma_lat_m": "sigma, x, first 1.5 s (m)",
+           "sigma_v_m_s": "sigma of the speed, all 22 points (m/s)",
            "plan_jump_m": "plan jump since the last step, first 1.5 s (m)",
-           "mc_spread_m": "spread of the plans with dropout on, x and y, all 22 points (m)"}
+           "mc_spread_m": "spread of the plans with dropout on, x and y, all 22 points (m)",
+           "ensemble_spread_m": "spread of the ensemble's plans, x and y, all 22 points (m)"}
+
+
+def successful_values(eps: dict[str, dict], signal: str) -> np.ndarray:
+    """``signal`` at every step of the run's successful episodes (steps without a value left out)."""
+    ok = [sigma_trace(e, signal) for e in eps.values() if e["outcome"] == Outcome.SUCCESS]
+    values = np.concatenate(ok) if ok else np.zeros(0)
+    values = values[~np.isnan(values)]
+    if values.size == 0:
+        raise ValueError(f"no successful episode of the run traces {signal!r}")
+    return values
 
 
 def signal_sweep(eps: dict[str, dict], signal: str, window_s: float) -> list[dict]:
@@ -167,10 +181,7 @@ def signal_sweep(eps: dict[str, dict], signal: str, window_s: float) -> list[dic
     every step of the successful episodes; at each, the failures flagged within ``window_s`` and the
     share of ``window_s`` windows of successful driving flagged. No threshold is chosen here: a signal
     that warns flags failures far more often than normal windows at some quantile."""
-    values = np.concatenate([sigma_trace(e, signal) for e in eps.values() if e["outcome"] == Outcome.SUCCESS])
-    values = values[~np.isnan(values)]
-    if values.size == 0:
-        raise ValueError(f"no successful episode of the run traces {signal!r}")
+    values = successful_values(eps, signal)
     rows = []
     for q in SWEEP_QUANTILES:
         thr = float(np.quantile(values, q))
@@ -178,6 +189,17 @@ def signal_sweep(eps: dict[str, dict], signal: str, window_s: float) -> list[dic
         rows.append({"signal": signal, "quantile": q, "threshold": thr, "flagged_share": c["flagged_share"],
                      "normal_window_rate": normal_window_rate(eps, thr, window_s, signal=signal)})
     return rows
+
+
+def held_out_capture(eps: dict[str, dict], threshold_eps: dict[str, dict], signal: str, quantile: float,
+                     window_s: float) -> dict:
+    """``capture`` of ``signal`` on ``eps`` at a threshold chosen elsewhere: its ``quantile`` over the
+    successful driving of ``threshold_eps`` (a validation run: another benchmark seed), with the share
+    of ``window_s`` windows of successful driving it flags."""
+    threshold = float(np.quantile(successful_values(threshold_eps, signal), quantile))
+    c = capture(eps, threshold, window_s, signal)
+    c["normal_window_rate"] = normal_window_rate(eps, threshold, window_s, signal=signal)
+    return {"signal": signal, "quantile": quantile, "threshold": threshold, **c}
 
 
 #: Speed bins [m/s] of the sigma-by-speed table (the benchmark's target speed is 40 km/h, 11.1 m/s).
@@ -269,6 +291,17 @@ def render(doc: dict) -> str:
                   f"{100 * r['flagged_share']:.1f}% | {100 * r['normal_window_rate']:.1f}% |"
                   for rows in doc["signals"].values() for r in rows]
         lines.append("")
+    if doc.get("signal_capture"):
+        lines += [f"## Other signals at a held-out threshold (the {doc['quantile']:.2f} quantile of each over "
+                  f"the successful driving of `{doc['signal_threshold_run']}`)", "",
+                  "| signal | threshold | failures flagged | by class | false alarms per km | "
+                  f"{doc['window_s']:.0f} s windows of normal driving flagged |", "|---|---|---|---|---|---|"]
+        for r in doc["signal_capture"].values():
+            kinds = ", ".join(f"{k} {v['flagged']} / {v['failures']}" for k, v in r["by_kind"].items())
+            lines.append(f"| {SIGNALS.get(r['signal'], r['signal'])} | {r['threshold']:.3f} | {r['flagged']} / "
+                         f"{r['failures']} ({100 * r['flagged_share']:.1f}%) | {kinds} | {r['false_alarms_per_km']:.2f} | "
+                         f"{100 * r['normal_window_rate']:.1f}% |")
+        lines.append("")
     if doc.get("by_speed"):
         lines += ["## Sigma by speed (every step of the run)", "",
                   "| speed (m/s) | steps | median sigma (m) | steps above the threshold | "
@@ -308,6 +341,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--window-s", type=float, default=2.0, help="how long before a failure a flag counts [s]")
     p.add_argument("--signals", nargs="*", default=[], choices=sorted(SIGNALS),
                    help="traced signals whose trade-off on the run to add (e.g. sigma_lat_m plan_jump_m)")
+    p.add_argument("--signal-threshold-run", default="",
+                   help="a validation benchmark run (another --seed) whose successful driving sets each --signals "
+                        "signal's threshold at --quantile; the failure capture and false alarms at it are added")
     p.add_argument("--out", default="experiments/results/uncertainty", help="output directory")
     args = p.parse_args(argv)
     try:
@@ -332,6 +368,16 @@ def main(argv: list[str] | None = None) -> int:
             doc["sweep"] = sweep(base, sigma, args.window_s)
         if args.signals:
             doc["signals"] = {name: signal_sweep(base, name, args.window_s) for name in args.signals}
+        if args.signal_threshold_run:
+            if not args.signals:
+                raise ValueError("--signal-threshold-run sets the thresholds of --signals: name them")
+            held = load_episodes(args.signal_threshold_run)
+            if set(held) & set(base) and any(held[k]["seed"] == base[k]["seed"] for k in set(held) & set(base)):
+                raise ValueError(f"{args.signal_threshold_run} drives episodes of --run (the same seeds): a held-out "
+                                 "threshold comes from another benchmark --seed")
+            doc["signal_threshold_run"] = portable(args.signal_threshold_run)
+            doc["signal_capture"] = {name: held_out_capture(base, held, name, args.quantile, args.window_s)
+                                     for name in args.signals}
         doc["by_speed"] = sigma_by_speed(base, doc["threshold_m"], args.window_s)
         if args.safe_stop_run:
             doc["safe_stop_run"] = portable(args.safe_stop_run)

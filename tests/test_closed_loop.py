@@ -400,6 +400,7 @@ def test_benchmark_runs_a_learned_agent(checkpoints, tmp_path):
     assert len(trace["sigma_m"]) == len(trace["time_s"]) == ep["steps"] and all(s > 0 for s in trace["sigma_m"])
     assert trace["safe_stop"] == [0.0] * ep["steps"]
     assert len(trace["sigma_lat_m"]) == ep["steps"] and all(s > 0 for s in trace["sigma_lat_m"])
+    assert len(trace["sigma_v_m_s"]) == ep["steps"] and all(s > 0 for s in trace["sigma_v_m_s"])
     jumps = trace["plan_jump_m"]
     assert jumps[0] is None and len(jumps) == ep["steps"] and all(j >= 0 for j in jumps[1:])
     assert len(trace["brake"]) == ep["steps"] and all(0.0 <= b <= 1.0 for b in trace["brake"])

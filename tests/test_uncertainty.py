@@ -175,3 +175,36 @@ def test_other_signals_trade_off_on_the_run_and_a_missing_trace_is_named(tmp_pat
     assert main(["--run", str(tmp_path / "run"), "--threshold", "0.5", "--signals", "plan_jump_m",
                  "--out", str(tmp_path / "out")]) == 0
     assert "plan jump since the last step" in (tmp_path / "out" / "uncertainty.md").read_text()
+
+
+def _write_run(root, docs):
+    for doc in docs:
+        path = root / "episodes" / doc["task"] / f"ep_{doc['index']:04d}.json"
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(json.dumps(doc))
+    return str(root)
+
+
+def test_a_signals_threshold_held_out_on_a_validation_run(tmp_path):
+    """--signal-threshold-run: each signal's threshold is its quantile over another run's successful
+    driving, and the capture (by class) and false alarms on --run are reported at it."""
+    def ep(index, outcome, spread, seed, collision="none"):
+        doc = dict(_episode("A", index, outcome, [0.1] * len(spread), collision=collision), seed=seed)
+        doc["trace"]["ensemble_spread_m"] = spread
+        return doc
+
+    val = _write_run(tmp_path / "val", [ep(0, "success", list(np.linspace(0.0, 1.0, 21)), seed=100)])
+    run = _write_run(tmp_path / "run", [
+        ep(0, "collision", [0.1] * 8 + [1.5, 0.1], seed=1, collision="static"),   # above 0.99 of val (0.99)
+        ep(1, "collision", [0.1] * 10, seed=2, collision="pedestrian"),            # never above
+        ep(2, "success", [0.1] * 5 + [2.0] + [0.1] * 5, seed=3)])                 # one false alarm
+    argv = ["--run", run, "--threshold", "0.5", "--signals", "ensemble_spread_m", "--quantile", "0.99"]
+    assert main(argv + ["--signal-threshold-run", val, "--out", str(tmp_path / "out")]) == 0
+    c = json.loads((tmp_path / "out" / "uncertainty.json").read_text())["signal_capture"]["ensemble_spread_m"]
+    assert c["threshold"] == pytest.approx(0.99)
+    assert (c["failures"], c["flagged"], c["false_alarms"]) == (2, 1, 1)
+    assert c["by_kind"] == {"pedestrian": {"flagged": 0, "failures": 1}, "static": {"flagged": 1, "failures": 1}}
+    md = (tmp_path / "out" / "uncertainty.md").read_text()
+    assert "held-out threshold" in md and "pedestrian 0 / 1, static 1 / 1" in md
+    assert main(argv[:4] + ["--signal-threshold-run", val, "--out", str(tmp_path / "o2")]) == 2  # no --signals
+    assert main(argv + ["--signal-threshold-run", run, "--out", str(tmp_path / "o3")]) == 2     # not held out

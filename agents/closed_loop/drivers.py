@@ -17,6 +17,7 @@ steering range the tracker needs, and the control period), never the route or th
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
@@ -26,6 +27,7 @@ from agents.closed_loop.plan_fusion import PlanFusion
 from agents.closed_loop.plan_signals import NEAR_POINTS, PlanJump
 from agents.closed_loop.tracker import TrajectoryTracker, YawRate, gains_for, point_times
 from agents.data.frames import to_model_frames
+from agents.driving.ensemble import EnsemblePlanner, check_drive
 from agents.driving.fused_vtgnet import can_fuse
 from agents.driving.mc_dropout import McDropoutPlanner
 from agents.driving.planner import planner_for
@@ -73,6 +75,14 @@ class TrajectoryAgent:
         at every step (``agents.driving.mc_dropout``: Monte Carlo dropout, the model's own uncertainty
         rather than the data's) and trace their spread as the signal ``mc_spread_m`` [m]; the plan
         driven is the usual one (dropout off), unfused (0: off). Windowed models only.
+    ensemble_checkpoints: further trajectory models that plan beside this one at every step
+        (``agents.driving.ensemble``: a deep ensemble's model uncertainty); their spread about the
+        plans of all is traced as the signal ``ensemble_spread_m`` [m] (one more CNN pass a step per
+        member; (): none). Not with ``mc_dropout_samples``.
+    ensemble_drive: which plan of the ensemble is driven: "first" (this model's, so the driving is
+        unchanged and the members only watch), "mean" (the members' mean plan, its uncertainty the
+        mixture's: ``agents.driving.ensemble.mean_output``) or "mean_path" (their mean path at this
+        model's speeds).
     plan_fusion_s: steer along a blend of this step's path and the earlier ones, each earlier plan's
         weight falling by 1/e per this many seconds (``agents.closed_loop.plan_fusion``: temporal
         ensembling in the world frame; the speeds stay the new plan's) [s] (0: off, the new plan; the
@@ -87,7 +97,8 @@ class TrajectoryAgent:
     def __init__(self, checkpoint: str = "", threads: int = 1, safe_stop_sigma_m: float = 0.0,
                  release: str = "vtgnet", straight_history: bool = False, current_frame_only: bool = False,
                  fused: bool | None = None, tracker: dict[str, float] | None = None, cautious_sigmas: float = 0.0,
-                 speed_checkpoint: str = "", mc_dropout_samples: int = 0, plan_fusion_s: float = PLAN_FUSION_S):
+                 speed_checkpoint: str = "", mc_dropout_samples: int = 0, plan_fusion_s: float = PLAN_FUSION_S,
+                 ensemble_checkpoints: Sequence[str] = (), ensemble_drive: str = "first"):
         if safe_stop_sigma_m < 0:
             raise ValueError(f"safe_stop_sigma_m must be >= 0 (0: off), got {safe_stop_sigma_m}")
         self.safe_stop_sigma_m = float(safe_stop_sigma_m)
@@ -95,6 +106,13 @@ class TrajectoryAgent:
             raise ValueError(f"cautious_sigmas must be >= 0 (0: off), got {cautious_sigmas}")
         self.cautious_sigmas = float(cautious_sigmas)
         self.safe_stopping = False
+        if isinstance(ensemble_checkpoints, str):
+            raise ValueError(f"ensemble_checkpoints is a list of checkpoint paths, got the string {ensemble_checkpoints!r}")
+        self.ensemble = bool(ensemble_checkpoints)
+        if self.ensemble and mc_dropout_samples:
+            raise ValueError("ensemble_checkpoints and mc_dropout_samples both trace a plan spread: pick one")
+        if check_drive(ensemble_drive, "ensemble_drive") != "first" and not self.ensemble:
+            raise ValueError(f"ensemble_drive {ensemble_drive!r} needs ensemble_checkpoints (the other members)")
         self.plan_fusion_s = PlanFusion.check_time_constant(plan_fusion_s, "plan_fusion_s")  # here, not at reset
         self.tracker_overrides = dict(tracker or {})
         gains_for(CAR, self.tracker_overrides)  # a bad name fails here, not at the first reset
@@ -113,6 +131,12 @@ class TrajectoryAgent:
             self.planner = McDropoutPlanner(self.model, int(mc_dropout_samples), 0, straight_history, current_frame_only)
         else:
             self.planner = planner_for(self.model, task, straight_history, current_frame_only, self.fused)
+        if self.ensemble:
+            members = [self.planner]
+            for path in ensemble_checkpoints:
+                m_model, _, m_task, m_fused = _load_trajectory_model(str(path), fused)
+                members.append(planner_for(m_model, m_task, straight_history, current_frame_only, m_fused))
+            self.planner = EnsemblePlanner(members, ensemble_drive)
         self.speed_planner = None
         self.speed_model_name = None
         if speed_checkpoint:
@@ -124,6 +148,7 @@ class TrajectoryAgent:
         self.last_attention: np.ndarray | None = None
         self.last_uncertainty: float | None = None
         self.last_lateral_sigma_m: float | None = None
+        self.last_speed_sigma_m_s: float | None = None
         self.plan_jump = PlanJump()
         self.last_plan_jump_m: float | None = None
         self.last_speed_plan: np.ndarray | None = None
@@ -156,6 +181,7 @@ class TrajectoryAgent:
             self.last_plan_sigma_m = sigma.mean(dim=1).numpy()  # per point, for the video overlay
             self.last_uncertainty = float(sigma.mean())
             self.last_lateral_sigma_m = float(sigma[:NEAR_POINTS, 0].mean())
+            self.last_speed_sigma_m_s = float(torch.exp(0.5 * out.log_var[0, :, 2]).mean())
         self.last_plan_jump_m = self.plan_jump.update(plan[:, :2], x, y, yaw)
         speed_out, speed_name = out, self.model_name
         if self.speed_planner is not None:
@@ -183,8 +209,10 @@ class TrajectoryAgent:
 
     def signals(self) -> dict[str, float | None]:
         """What the benchmark traces per step: the plan's uncertainty [m] (``sigma_m``: mean sigma of
-        x and y over all 22 points; ``sigma_lat_m``: of x over the first 1.5 s; with
-        ``mc_dropout_samples``, ``mc_spread_m``: the spread of the dropout plans), how far the plan
+        x and y over all 22 points; ``sigma_lat_m``: of x over the first 1.5 s; ``sigma_v_m_s``: the
+        speed's mean sigma over all 22 points [m/s]; with
+        ``mc_dropout_samples``, ``mc_spread_m``: the spread of the dropout plans; with
+        ``ensemble_checkpoints``, ``ensemble_spread_m``: that of the ensemble's plans), how far the plan
         moved since the last step (``plan_jump_m``, ``agents.closed_loop.plan_signals``) and whether
         it safe-stops, and what the plan asks of the speed: its slowest point (``plan_min_speed_m_s``,
         the plan as the network gave it; the speed model's with ``speed_checkpoint``) and the brake the
@@ -192,11 +220,14 @@ class TrajectoryAgent:
         slowed" and "it slowed, the vehicle did not in time"."""
         plan, action = self.last_speed_plan, self.last_action
         out = {"sigma_m": self.last_uncertainty, "sigma_lat_m": self.last_lateral_sigma_m,
+               "sigma_v_m_s": self.last_speed_sigma_m_s,
                "plan_jump_m": self.last_plan_jump_m, "safe_stop": float(self.safe_stopping),
                "plan_min_speed_m_s": None if plan is None else float(plan[:, 2].min()),
                "brake": None if action is None else float(action[2])}
         if self.mc_dropout:
             out["mc_spread_m"] = self.planner.last_spread_m
+        if self.ensemble:
+            out["ensemble_spread_m"] = self.planner.last_spread_m
         return out
 
 
