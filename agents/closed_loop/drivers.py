@@ -134,14 +134,13 @@ class TrajectoryAgent:
         if self.ensemble:
             members = [self.planner]
             for path in ensemble_checkpoints:
-                m_model, _, m_task, m_fused = _load_trajectory_model(str(path), fused)
-                members.append(planner_for(m_model, m_task, straight_history, current_frame_only, m_fused))
+                members.append(_other_planner(str(path), fused, straight_history, current_frame_only)[0])
             self.planner = EnsemblePlanner(members, ensemble_drive)
         self.speed_planner = None
         self.speed_model_name = None
         if speed_checkpoint:
-            speed_model, self.speed_model_name, speed_task, speed_fused = _load_trajectory_model(speed_checkpoint, fused)
-            self.speed_planner = planner_for(speed_model, speed_task, straight_history, current_frame_only, speed_fused)
+            self.speed_planner, self.speed_model_name = _other_planner(speed_checkpoint, fused, straight_history,
+                                                                       current_frame_only)
         self.tracker: TrajectoryTracker | None = None
         self.last_plan: np.ndarray | None = None
         self.last_plan_sigma_m: np.ndarray | None = None
@@ -245,6 +244,13 @@ def _load_trajectory_model(checkpoint: str, fused: bool | None) -> tuple[torch.n
         raise ValueError(f"fused=True needs the full VTGNet (variant M0); {checkpoint} holds "
                          f"{name!r}: pass fused=false or leave it unset")
     return model, name, task, bool(fused)
+
+
+def _other_planner(checkpoint: str, fused: bool | None, straight_history: bool, current_frame_only: bool) -> tuple[Any, str]:
+    """(the driving-time planner, the model's registry name) of a further trajectory checkpoint beside the
+    agent's own (a speed model, an ensemble member)."""
+    model, name, task, use_fused = _load_trajectory_model(checkpoint, fused)
+    return planner_for(model, task, straight_history, current_frame_only, use_fused), name
 
 
 class ControlAgent:

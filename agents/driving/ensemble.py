@@ -67,7 +67,7 @@ class EnsemblePlanner:
         self.last_spread_m = float(plans[:, 0, :, :2].std(dim=0).mean())
         if self.drive == "first":
             return outs[0]
-        mean = mean_output(outs)
+        mean = _mean(outs, plans)
         if self.drive == "mean":
             return mean
         first = outs[0]
@@ -79,7 +79,11 @@ class EnsemblePlanner:
 def mean_output(outs: Sequence[TrajectoryOutput]) -> TrajectoryOutput:
     """The ensemble's prediction from its members' outputs: the mean plan; where every member predicts
     its variance, the mixture's, ``mean(sigma_i^2) + var(mu_i)``; the first member's attention."""
-    plans = torch.stack([o.trajectory.float() for o in outs])
+    return _mean(outs, torch.stack([o.trajectory.float() for o in outs]))
+
+
+def _mean(outs: Sequence[TrajectoryOutput], plans: torch.Tensor) -> TrajectoryOutput:
+    """``mean_output`` with the members' plans already stacked, [members, B, 22, 3]."""
     mean = plans.mean(dim=0)
     log_var = None
     if all(o.log_var is not None for o in outs):
