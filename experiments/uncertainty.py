@@ -248,6 +248,20 @@ def safe_stop_effect(base: dict[str, dict], stop: dict[str, dict]) -> dict:
             "successes_lost": len(lost)}
 
 
+#: The agent's safe-stop thresholds (``--agent-kwargs``) and the reading each one compares.
+SAFE_STOP_READS = {"safe_stop_sigma_m": "sigma", "safe_stop_spread_m": "the plans' spread"}
+
+
+def safe_stop_setting(run: str) -> dict[str, float]:
+    """The safe-stop thresholds the run was driven with, from its ``benchmark.json`` (those of
+    ``SAFE_STOP_READS`` that are on); {} where the file is missing."""
+    path = Path(run) / "benchmark.json"
+    if not path.exists():
+        return {}
+    kwargs = json.loads(path.read_text()).get("agent_kwargs") or {}
+    return {k: float(kwargs[k]) for k in SAFE_STOP_READS if kwargs.get(k)}
+
+
 #: How the threshold's samples are named in the report, by the split they came from.
 SAMPLE_KIND = {"val": "validation", "test": "test", "train": "training", "all": "held-out"}
 
@@ -312,7 +326,9 @@ def render(doc: dict) -> str:
         lines.append("")
     if "safe_stop" in doc:
         s = doc["safe_stop"]
-        lines += [f"## Safe-stop at sigma > {doc['threshold_m']:.3f} m (`{doc['safe_stop_run']}`)", "",
+        setting = doc.get("safe_stop_setting") or {}
+        rule = " or ".join(f"{SAFE_STOP_READS.get(k, k)} > {v:.3f} m" for k, v in setting.items()) or "an unknown setting"
+        lines += [f"## Safe-stop at {rule} (`{doc['safe_stop_run']}`)", "",
                   f"Against `{doc.get('safe_stop_base', doc['run'])}` without it, on the {s['episodes']} episodes "
                   "both runs hold (the same seeds, weathers and routes).", "",
                   "| | without | with |", "|---|---|---|",
@@ -384,6 +400,7 @@ def main(argv: list[str] | None = None) -> int:
             without = load_episodes(args.safe_stop_base) if args.safe_stop_base else base
             doc["safe_stop_base"] = portable(args.safe_stop_base or args.run)
             doc["safe_stop"] = safe_stop_effect(without, load_episodes(args.safe_stop_run))
+            doc["safe_stop_setting"] = safe_stop_setting(args.safe_stop_run)
     except ValueError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2

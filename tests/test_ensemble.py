@@ -130,3 +130,22 @@ def test_the_mean_path_drive_keeps_the_first_members_speeds():
     assert out.log_var is None  # the members predict no variance here
     mean = EnsemblePlanner([a, b], drive="mean").step(None, 0.0, 0.0, 0.0, 8.0, 2)
     np.testing.assert_allclose(mean.trajectory[0, :, 2].numpy(), 5.0)             # the mean drive averages speeds
+
+
+def test_the_safe_stop_brakes_while_the_ensemble_disagrees():
+    first, other = _checkpoint("ens_a", 0), _checkpoint("ens_b", 1)
+    watch = TrajectoryAgent(first, ensemble_checkpoints=[other])
+    driven = _act(watch)
+    spread = watch.signals()["ensemble_spread_m"]
+    for threshold, stops in ((0.5 * spread, True), (2.0 * spread, False)):
+        agent = TrajectoryAgent(first, ensemble_checkpoints=[other], safe_stop_spread_m=threshold)
+        action = _act(agent)
+        assert agent.signals()["safe_stop"] == float(stops)
+        if stops:  # at 5 m/s the stop brakes, whatever the untrained plan asks
+            assert action[1] == 0.0 and action[2] > 0.0
+        else:
+            np.testing.assert_allclose(action, driven, atol=1e-6)
+    with pytest.raises(ValueError, match="ensemble_checkpoints or mc_dropout_samples"):
+        TrajectoryAgent(first, safe_stop_spread_m=1.0)
+    with pytest.raises(ValueError, match="safe_stop_spread_m must be >= 0"):
+        TrajectoryAgent(first, ensemble_checkpoints=[other], safe_stop_spread_m=-1.0)

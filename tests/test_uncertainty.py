@@ -93,11 +93,15 @@ def test_cli_on_a_run_directory(tmp_path):
         path = tmp_path / name / "episodes" / "A" / "ep_0000.json"
         path.parent.mkdir(parents=True)
         path.write_text(json.dumps(dict(_episode("A", 0, outcome, [0.1, 0.2], collision="static"), weather="wet_noon")))
+    (tmp_path / "stop" / "benchmark.json").write_text(json.dumps(
+        {"agent": "vtgnet", "agent_kwargs": {"ensemble_checkpoints": ["a.pt"], "safe_stop_spread_m": 1.36}}))
     argv = ["--run", str(tmp_path / "run"), "--threshold", "0.5", "--safe-stop-run", str(tmp_path / "stop")]
     assert main(argv + ["--safe-stop-base", str(tmp_path / "base"), "--out", str(tmp_path / "o3")]) == 0
     s = json.loads((tmp_path / "o3" / "uncertainty.json").read_text())["safe_stop"]
     assert (s["episodes"], s["failures_prevented"], s["successes_lost"]) == (1, 1, 0)
-    assert "without it, on the 1 episodes both runs hold" in (tmp_path / "o3" / "uncertainty.md").read_text()
+    md = (tmp_path / "o3" / "uncertainty.md").read_text()
+    assert "without it, on the 1 episodes both runs hold" in md
+    assert "## Safe-stop at the plans' spread > 1.360 m" in md  # the run's own setting, not --threshold's sigma
     (tmp_path / "run" / "episodes" / "A" / "ep_0000.json").write_text(json.dumps(dict(
         _episode("A", 0, "collision", [0.1, 0.9], collision="vehicle"), weather="clear_day")))
     assert main(argv + ["--out", str(tmp_path / "o4")]) == 2  # --run drove episode 0 in another weather

@@ -25,7 +25,8 @@ import torch
 
 from agents.closed_loop.plan_fusion import PlanFusion
 from agents.closed_loop.plan_signals import NEAR_POINTS, PlanJump
-from agents.closed_loop.tracker import TrajectoryTracker, YawRate, gains_for, point_times
+from agents.closed_loop.safe_stop import SafeStop
+from agents.closed_loop.tracker import TrajectoryTracker, YawRate, gains_for
 from agents.data.frames import to_model_frames
 from agents.driving.ensemble import EnsemblePlanner, check_drive
 from agents.driving.fused_vtgnet import can_fuse
@@ -54,7 +55,10 @@ class TrajectoryAgent:
     checkpoint: a trajectory model ('' = the released VTGNet). threads: torch threads.
     safe_stop_sigma_m: when > 0, a plan whose uncertainty exceeds it is not followed at speed: the
         vehicle brakes to a stop along it (at ``SAFE_STOP_DECEL_M_S2``) while the uncertainty stays
-        above, and drives on when it falls below [m].
+        above, and drives on when it falls below [m] (``agents.closed_loop.safe_stop``).
+    safe_stop_spread_m: the same stop, while the spread of the plans of ``ensemble_checkpoints`` (or of
+        ``mc_dropout_samples``) exceeds it: the model uncertainty rather than the data's [m] (0: off;
+        without an ensemble or dropout samples: an error). With ``safe_stop_sigma_m`` too, either stops.
     straight_history: windowed models only: feed straight driving at the current speed instead of the
         observed past motion (see ``agents.driving.planner.TrajectoryPlanner``).
     current_frame_only: windowed models only: the current frame's features in all 12 frame slots.
@@ -98,10 +102,9 @@ class TrajectoryAgent:
                  release: str = "vtgnet", straight_history: bool = False, current_frame_only: bool = False,
                  fused: bool | None = None, tracker: dict[str, float] | None = None, cautious_sigmas: float = 0.0,
                  speed_checkpoint: str = "", mc_dropout_samples: int = 0, plan_fusion_s: float = PLAN_FUSION_S,
-                 ensemble_checkpoints: Sequence[str] = (), ensemble_drive: str = "first"):
-        if safe_stop_sigma_m < 0:
-            raise ValueError(f"safe_stop_sigma_m must be >= 0 (0: off), got {safe_stop_sigma_m}")
-        self.safe_stop_sigma_m = float(safe_stop_sigma_m)
+                 ensemble_checkpoints: Sequence[str] = (), ensemble_drive: str = "first",
+                 safe_stop_spread_m: float = 0.0):
+        self.safe_stop = SafeStop(float(safe_stop_sigma_m), float(safe_stop_spread_m), self.SAFE_STOP_DECEL_M_S2)
         if not cautious_sigmas >= 0:
             raise ValueError(f"cautious_sigmas must be >= 0 (0: off), got {cautious_sigmas}")
         self.cautious_sigmas = float(cautious_sigmas)
@@ -113,6 +116,9 @@ class TrajectoryAgent:
             raise ValueError("ensemble_checkpoints and mc_dropout_samples both trace a plan spread: pick one")
         if check_drive(ensemble_drive, "ensemble_drive") != "first" and not self.ensemble:
             raise ValueError(f"ensemble_drive {ensemble_drive!r} needs ensemble_checkpoints (the other members)")
+        if self.safe_stop.spread_m and not (self.ensemble or mc_dropout_samples):
+            raise ValueError("safe_stop_spread_m reads the spread of several plans: pass ensemble_checkpoints "
+                             "or mc_dropout_samples too")
         self.plan_fusion_s = PlanFusion.check_time_constant(plan_fusion_s, "plan_fusion_s")  # here, not at reset
         self.tracker_overrides = dict(tracker or {})
         gains_for(CAR, self.tracker_overrides)  # a bad name fails here, not at the first reset
@@ -195,11 +201,10 @@ class TrajectoryAgent:
             speed_plan[:, 2] = np.maximum(speed_plan[:, 2] - self.cautious_sigmas * sigma_v, 0.0)
         uncertainty = self.last_uncertainty if speed_out is out else (
             None if speed_out.log_var is None else float(torch.exp(0.5 * speed_out.log_var[0, :, :2]).mean()))
-        self.safe_stopping = bool(self.safe_stop_sigma_m and uncertainty is not None
-                                  and uncertainty > self.safe_stop_sigma_m)
+        spread = self.planner.last_spread_m if (self.ensemble or self.mc_dropout) else None
+        self.safe_stopping = self.safe_stop.triggered(uncertainty, spread)
         if self.safe_stopping:  # the plan's path, at speeds that brake to a stop along it
-            t = point_times(len(speed_plan))
-            speed_plan[:, 2] = np.maximum(speed - self.SAFE_STOP_DECEL_M_S2 * t, 0.0)
+            speed_plan[:, 2] = self.safe_stop.speeds(speed, len(speed_plan))
         turning = int(obs["command"]) in (Command.LEFT, Command.RIGHT)
         path = self.fusion.update(plan, x, y, yaw)
         self.last_action = self.tracker.act(path, speed, self.yaw_rate.update(yaw), speed_plan=speed_plan,
