@@ -149,3 +149,26 @@ def test_the_safe_stop_brakes_while_the_ensemble_disagrees():
         TrajectoryAgent(first, safe_stop_spread_m=1.0)
     with pytest.raises(ValueError, match="safe_stop_spread_m must be >= 0"):
         TrajectoryAgent(first, ensemble_checkpoints=[other], safe_stop_spread_m=-1.0)
+
+
+def test_the_min_speed_drive_keeps_the_first_path_at_the_slowest_speeds():
+    a, b = _Fixed(_straight(0.0)), _Fixed(_straight(2.0))
+    b.plan[0, 11:, 2] = 1.0  # the second member stops in its second half; the first drives on at 8 m/s
+    a.plan[0, :3, 2] = 6.0   # and the first is slower at its start
+    out = EnsemblePlanner([a, b], drive="min_speed").step(None, 0.0, 0.0, 0.0, 8.0, 2)
+    np.testing.assert_allclose(out.trajectory[0, :, :2].numpy(), a.plan[0, :, :2].numpy())  # the first's path
+    np.testing.assert_allclose(out.trajectory[0, :, 2].numpy(), [6.0] * 3 + [8.0] * 8 + [1.0] * 11)
+
+
+def test_the_agents_safe_stop_lets_go_after_max_hold_s_at_rest():
+    first, other = _checkpoint("ens_a", 0), _checkpoint("ens_b", 1)
+    agent = TrajectoryAgent(first, ensemble_checkpoints=[other], safe_stop_spread_m=1e-6, safe_stop_max_hold_s=0.19)
+    _act(agent)  # the reset and a first step at 5 m/s: stopping
+    assert agent.signals()["safe_stop"] == 1.0
+    image = np.random.default_rng(0).integers(0, 255, (24, 40, 3), dtype=np.uint8)
+    rest = {"image": image, "speed": np.array([0.0]), "command": 2, "odometry": np.zeros(3)}
+    stops = []
+    for _ in range(5):
+        agent.act(rest, {})
+        stops.append(agent.signals()["safe_stop"])
+    assert stops == [1.0, 1.0, 0.0, 0.0, 0.0]  # the 3rd step at rest reaches 0.19 s at 15 Hz; then it drives the plan

@@ -59,6 +59,8 @@ class TrajectoryAgent:
     safe_stop_spread_m: the same stop, while the spread of the plans of ``ensemble_checkpoints`` (or of
         ``mc_dropout_samples``) exceeds it: the model uncertainty rather than the data's [m] (0: off;
         without an ensemble or dropout samples: an error). With ``safe_stop_sigma_m`` too, either stops.
+    safe_stop_max_hold_s: a safe-stop that has held the vehicle at rest this long lets go: the plan is
+        driven until the uncertainty falls below the threshold again [s] (0: no limit).
     straight_history: windowed models only: feed straight driving at the current speed instead of the
         observed past motion (see ``agents.driving.planner.TrajectoryPlanner``).
     current_frame_only: windowed models only: the current frame's features in all 12 frame slots.
@@ -85,8 +87,8 @@ class TrajectoryAgent:
         member; (): none). Not with ``mc_dropout_samples``.
     ensemble_drive: which plan of the ensemble is driven: "first" (this model's, so the driving is
         unchanged and the members only watch), "mean" (the members' mean plan, its uncertainty the
-        mixture's: ``agents.driving.ensemble.mean_output``) or "mean_path" (their mean path at this
-        model's speeds).
+        mixture's: ``agents.driving.ensemble.mean_output``), "mean_path" (their mean path at this
+        model's speeds) or "min_speed" (this model's path at each point's slowest speed of any member).
     plan_fusion_s: steer along a blend of this step's path and the earlier ones, each earlier plan's
         weight falling by 1/e per this many seconds (``agents.closed_loop.plan_fusion``: temporal
         ensembling in the world frame; the speeds stay the new plan's) [s] (0: off, the new plan; the
@@ -103,8 +105,9 @@ class TrajectoryAgent:
                  fused: bool | None = None, tracker: dict[str, float] | None = None, cautious_sigmas: float = 0.0,
                  speed_checkpoint: str = "", mc_dropout_samples: int = 0, plan_fusion_s: float = PLAN_FUSION_S,
                  ensemble_checkpoints: Sequence[str] = (), ensemble_drive: str = "first",
-                 safe_stop_spread_m: float = 0.0):
-        self.safe_stop = SafeStop(float(safe_stop_sigma_m), float(safe_stop_spread_m), self.SAFE_STOP_DECEL_M_S2)
+                 safe_stop_spread_m: float = 0.0, safe_stop_max_hold_s: float = 0.0):
+        self.safe_stop = SafeStop(float(safe_stop_sigma_m), float(safe_stop_spread_m), self.SAFE_STOP_DECEL_M_S2,
+                                  float(safe_stop_max_hold_s))
         if not cautious_sigmas >= 0:
             raise ValueError(f"cautious_sigmas must be >= 0 (0: off), got {cautious_sigmas}")
         self.cautious_sigmas = float(cautious_sigmas)
@@ -167,6 +170,7 @@ class TrajectoryAgent:
         self.fusion = PlanFusion(self.plan_fusion_s, desc.dt_s, self.tracker.gains.plan_origin_m)
         self.yaw_rate = YawRate(desc.dt_s)
         self.planner.reset()
+        self.safe_stop.reset()
         if self.speed_planner is not None:
             self.speed_planner.reset()
         self.plan_jump.reset()
@@ -202,7 +206,7 @@ class TrajectoryAgent:
         uncertainty = self.last_uncertainty if speed_out is out else (
             None if speed_out.log_var is None else float(torch.exp(0.5 * speed_out.log_var[0, :, :2]).mean()))
         spread = self.planner.last_spread_m if (self.ensemble or self.mc_dropout) else None
-        self.safe_stopping = self.safe_stop.triggered(uncertainty, spread)
+        self.safe_stopping = self.safe_stop.update(uncertainty, spread, speed, self.tracker.dt_s)
         if self.safe_stopping:  # the plan's path, at speeds that brake to a stop along it
             speed_plan[:, 2] = self.safe_stop.speeds(speed, len(speed_plan))
         turning = int(obs["command"]) in (Command.LEFT, Command.RIGHT)
