@@ -19,7 +19,9 @@ the threshold it drives on. Two readings of "unsure" can trigger it, either one 
 A stop that has held the vehicle at rest for ``max_hold_s`` lets go until the uncertainty falls below
 its threshold once: a model unsure of a scene from a standstill would otherwise wait there for good
 (the sigma safe-stop turned 24 of the 20-episode grid's episodes into timeouts, most of them the
-motorcycle's, whose sigma runs high at rest).
+motorcycle's, whose sigma runs high at rest: 57 of 120 reached the goal against 77 without a stop;
+with a 3 s hold, 76. The spread's safe-stop with a 3 s hold: 80 against 77,
+``experiments/results/ensemble/README.md``).
 """
 
 from __future__ import annotations
