@@ -18,8 +18,9 @@
    the spread of Monte Carlo dropout or of an ensemble), at quantiles of each over the run's own
    successful driving; with ``--signal-threshold-run`` (a validation run of another benchmark seed)
    also at a held-out threshold, each signal's ``--quantile`` over that run's successful driving.
-4. **Safe-stop** (``--safe-stop-run``: the same episodes with ``--agent-kwargs '{"safe_stop_sigma_m": T}'``,
-   i.e. the same benchmark seed and ``--episodes-per-task``; a run of other weathers is refused):
+4. **Safe-stop** (``--safe-stop-run``: the same episodes with ``--agent-kwargs '{"safe_stop_sigma_m": T}'``
+   or ``safe_stop_spread_m``, named in the report from the run's ``benchmark.json``; the same
+   benchmark seed and ``--episodes-per-task``, since a run of other weathers is refused):
    failures prevented (failed without, succeeded with) and the episodes it turned into timeouts.
 
 Writes ``OUT/uncertainty.md`` and ``OUT/uncertainty.json``; ``--threshold`` skips step 1.

@@ -25,7 +25,7 @@ import torch
 
 from agents.closed_loop.plan_fusion import PlanFusion
 from agents.closed_loop.plan_signals import NEAR_POINTS, PlanJump
-from agents.closed_loop.safe_stop import SafeStop
+from agents.closed_loop.safe_stop import DECEL_M_S2, SafeStop
 from agents.closed_loop.tracker import TrajectoryTracker, YawRate, gains_for
 from agents.data.frames import to_model_frames
 from agents.driving.ensemble import EnsemblePlanner, check_drive
@@ -98,7 +98,7 @@ class TrajectoryAgent:
     """
 
     needs_camera = True
-    SAFE_STOP_DECEL_M_S2 = 4.0
+    SAFE_STOP_DECEL_M_S2 = DECEL_M_S2
 
     def __init__(self, checkpoint: str = "", threads: int = 1, safe_stop_sigma_m: float = 0.0,
                  release: str = "vtgnet", straight_history: bool = False, current_frame_only: bool = False,

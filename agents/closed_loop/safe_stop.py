@@ -35,6 +35,8 @@ from agents.closed_loop.tracker import point_times
 
 #: Below this speed the vehicle counts as held at rest by the stop [m/s].
 REST_SPEED_M_S = 0.3
+#: The braking the stop plans by default [m/s^2].
+DECEL_M_S2 = 4.0
 
 
 @dataclass
@@ -48,7 +50,7 @@ class SafeStop:
 
     sigma_m: float = 0.0
     spread_m: float = 0.0
-    decel_m_s2: float = 4.0
+    decel_m_s2: float = DECEL_M_S2
     max_hold_s: float = 0.0
     held_s: float = field(default=0.0, init=False)      # at rest under this stop so far [s]
     released: bool = field(default=False, init=False)   # let go after max_hold_s, until the doubt clears

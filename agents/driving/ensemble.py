@@ -43,8 +43,8 @@ class EnsemblePlanner:
     """``step`` plans with every member and returns the first's plan (``drive="first"``), their mean
     (``drive="mean"``), their mean path at the first's speeds (``drive="mean_path"``) or the first's path
     at the slowest member's speed at each point (``drive="min_speed"``); ``last_spread_m``: the standard
-    deviation over the members of each point's x and y, averaged over the 22 points and both axes [m], as ``McDropoutPlanner`` measures its dropout
-    plans (None before the first step)."""
+    deviation over the members of each point's x and y, averaged over the 22 points and both axes [m],
+    as ``McDropoutPlanner`` measures its dropout plans (None before the first step)."""
 
     def __init__(self, members: Sequence[Any], drive: str = "first"):
         if len(members) < 2:
