@@ -24,14 +24,11 @@ import numpy as np
 import torch
 
 from agents.closed_loop.plan_fusion import PlanFusion
-from agents.closed_loop.plan_signals import NEAR_POINTS, PlanJump
+from agents.closed_loop.plan_signals import PlanJump, PlanSigma
 from agents.closed_loop.safe_stop import DECEL_M_S2, SafeStop
 from agents.closed_loop.tracker import TrajectoryTracker, YawRate, gains_for
 from agents.data.frames import to_model_frames
-from agents.driving.ensemble import EnsemblePlanner, check_drive
-from agents.driving.fused_vtgnet import can_fuse
-from agents.driving.mc_dropout import McDropoutPlanner
-from agents.driving.planner import planner_for
+from agents.driving.build import PlannerOptions, build_planner, build_speed_planner
 from agents.registry import get as get_model
 from agents.release import released
 from agents.train.checkpoint import load_model
@@ -112,44 +109,22 @@ class TrajectoryAgent:
             raise ValueError(f"cautious_sigmas must be >= 0 (0: off), got {cautious_sigmas}")
         self.cautious_sigmas = float(cautious_sigmas)
         self.safe_stopping = False
-        if isinstance(ensemble_checkpoints, str):
-            raise ValueError(f"ensemble_checkpoints is a list of checkpoint paths, got the string {ensemble_checkpoints!r}")
-        self.ensemble = bool(ensemble_checkpoints)
-        if self.ensemble and mc_dropout_samples:
-            raise ValueError("ensemble_checkpoints and mc_dropout_samples both trace a plan spread: pick one")
-        if check_drive(ensemble_drive, "ensemble_drive") != "first" and not self.ensemble:
-            raise ValueError(f"ensemble_drive {ensemble_drive!r} needs ensemble_checkpoints (the other members)")
-        if self.safe_stop.spread_m and not (self.ensemble or mc_dropout_samples):
+        options = PlannerOptions(straight_history, current_frame_only, fused, int(mc_dropout_samples),
+                                 ensemble_checkpoints, ensemble_drive)
+        if self.safe_stop.spread_m and options.spread_signal is None:
             raise ValueError("safe_stop_spread_m reads the spread of several plans: pass ensemble_checkpoints "
                              "or mc_dropout_samples too")
         self.plan_fusion_s = PlanFusion.check_time_constant(plan_fusion_s, "plan_fusion_s")  # here, not at reset
         self.tracker_overrides = dict(tracker or {})
         gains_for(CAR, self.tracker_overrides)  # a bad name fails here, not at the first reset
         torch.set_num_threads(int(threads))
-        checkpoint = checkpoint or str(released(release))
-        self.mc_dropout = bool(mc_dropout_samples)
-        if self.mc_dropout and fused:
-            raise ValueError("mc_dropout_samples plans with the unfused model (the fused copy has no dropout); "
-                             "leave fused unset or pass fused=false")
-        self.model, self.model_name, task, self.fused = _load_trajectory_model(
-            checkpoint, False if self.mc_dropout else fused)
-        if self.mc_dropout:
-            if task != "trajectory":
-                raise ValueError(f"mc_dropout_samples needs a windowed trajectory model; {checkpoint} holds "
-                                 f"{self.model_name!r}")
-            self.planner = McDropoutPlanner(self.model, int(mc_dropout_samples), 0, straight_history, current_frame_only)
-        else:
-            self.planner = planner_for(self.model, task, straight_history, current_frame_only, self.fused)
-        if self.ensemble:
-            members = [self.planner]
-            for path in ensemble_checkpoints:
-                members.append(_other_planner(str(path), fused, straight_history, current_frame_only)[0])
-            self.planner = EnsemblePlanner(members, ensemble_drive)
+        built = build_planner(checkpoint or str(released(release)), options)
+        self.planner, self.model, self.model_name, self.fused = built.planner, built.model, built.model_name, built.fused
+        self.spread_signal = built.spread_signal  # the traced spread's name, or None
         self.speed_planner = None
         self.speed_model_name = None
         if speed_checkpoint:
-            self.speed_planner, self.speed_model_name = _other_planner(speed_checkpoint, fused, straight_history,
-                                                                       current_frame_only)
+            self.speed_planner, self.speed_model_name = build_speed_planner(speed_checkpoint, options)
         self.tracker: TrajectoryTracker | None = None
         self.last_plan: np.ndarray | None = None
         self.last_plan_sigma_m: np.ndarray | None = None
@@ -186,11 +161,10 @@ class TrajectoryAgent:
         if out.attention is not None:
             self.last_attention = out.attention[0].double().numpy()  # over the 12 past steps, for videos
         if out.log_var is not None:
-            sigma = torch.exp(0.5 * out.log_var[0, :, :2]).double()
-            self.last_plan_sigma_m = sigma.mean(dim=1).numpy()  # per point, for the video overlay
-            self.last_uncertainty = float(sigma.mean())
-            self.last_lateral_sigma_m = float(sigma[:NEAR_POINTS, 0].mean())
-            self.last_speed_sigma_m_s = float(torch.exp(0.5 * out.log_var[0, :, 2]).mean())
+            sigma = PlanSigma.from_log_var(out.log_var)
+            self.last_plan_sigma_m = sigma.per_point_m  # for the video overlay
+            self.last_uncertainty, self.last_lateral_sigma_m = sigma.mean_m, sigma.lateral_m
+            self.last_speed_sigma_m_s = sigma.speed_m_s
         self.last_plan_jump_m = self.plan_jump.update(plan[:, :2], x, y, yaw)
         speed_out, speed_name = out, self.model_name
         if self.speed_planner is not None:
@@ -204,8 +178,8 @@ class TrajectoryAgent:
             sigma_v = torch.exp(0.5 * speed_out.log_var[0, :, 2]).double().numpy()
             speed_plan[:, 2] = np.maximum(speed_plan[:, 2] - self.cautious_sigmas * sigma_v, 0.0)
         uncertainty = self.last_uncertainty if speed_out is out else (
-            None if speed_out.log_var is None else float(torch.exp(0.5 * speed_out.log_var[0, :, :2]).mean()))
-        spread = self.planner.last_spread_m if (self.ensemble or self.mc_dropout) else None
+            None if speed_out.log_var is None else PlanSigma.from_log_var(speed_out.log_var).mean_m)
+        spread = self.planner.last_spread_m if self.spread_signal else None
         self.safe_stopping = self.safe_stop.update(uncertainty, spread, speed, self.tracker.dt_s)
         if self.safe_stopping:  # the plan's path, at speeds that brake to a stop along it
             speed_plan[:, 2] = self.safe_stop.speeds(speed, len(speed_plan))
@@ -232,34 +206,9 @@ class TrajectoryAgent:
                "plan_jump_m": self.last_plan_jump_m, "safe_stop": float(self.safe_stopping),
                "plan_min_speed_m_s": None if plan is None else float(plan[:, 2].min()),
                "brake": None if action is None else float(action[2])}
-        if self.mc_dropout:
-            out["mc_spread_m"] = self.planner.last_spread_m
-        if self.ensemble:
-            out["ensemble_spread_m"] = self.planner.last_spread_m
+        if self.spread_signal:
+            out[self.spread_signal] = self.planner.last_spread_m
         return out
-
-
-def _load_trajectory_model(checkpoint: str, fused: bool | None) -> tuple[torch.nn.Module, str, str, bool]:
-    """(model, its registry name, its task, whether to plan with its fused copy) of trajectory
-    checkpoint ``checkpoint``; ``fused`` None: fused where the model is the full VTGNet."""
-    model, doc = load_model(checkpoint)
-    name = doc["model"]["name"]
-    task = get_model(name).task
-    if task not in ("trajectory", "frame"):
-        raise ValueError(f"{checkpoint} holds {name!r}, not a trajectory model (use --agent cilrs)")
-    if fused is None:
-        fused = can_fuse(model)
-    elif fused and not can_fuse(model):
-        raise ValueError(f"fused=True needs the full VTGNet (variant M0); {checkpoint} holds "
-                         f"{name!r}: pass fused=false or leave it unset")
-    return model, name, task, bool(fused)
-
-
-def _other_planner(checkpoint: str, fused: bool | None, straight_history: bool, current_frame_only: bool) -> tuple[Any, str]:
-    """(the driving-time planner, the model's registry name) of a further trajectory checkpoint beside the
-    agent's own (a speed model, an ensemble member)."""
-    model, name, task, use_fused = _load_trajectory_model(checkpoint, fused)
-    return planner_for(model, task, straight_history, current_frame_only, use_fused), name
 
 
 class ControlAgent:

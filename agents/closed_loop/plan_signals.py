@@ -5,11 +5,16 @@ points (at t-1 + 2, 4, ..., 44 steps) are interpolated to the current plan's tim
 moved into the current body frame with the odometry, and compared over the first ``points`` points.
 A model that is sure of a scene plans the same path from one step to the next; one that is not may
 jump between readings of it, whatever sigma it predicts.
+
+``PlanSigma``: the plan's predicted standard deviations, read from a model's log-variances.
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
+import torch
 
 from vtg_gym.geometry import from_body_frame, to_body_frame
 
@@ -47,3 +52,24 @@ class PlanJump:
             jump = float(np.linalg.norm(to_body_frame(between, origin, yaw) - now, axis=1).mean())
         self.previous = from_body_frame(np.asarray(plan_xy, float), origin, yaw)
         return jump
+
+
+@dataclass(frozen=True)
+class PlanSigma:
+    """A plan's predicted uncertainty (``from_log_var``: the first sample's [22, 3] log-variances of x,
+    y [m^2] and v [(m/s)^2]): ``per_point_m`` the mean sigma of x and y at each point [m] (the video's
+    band), ``mean_m`` that over all points (the signal ``sigma_m``), ``lateral_m`` the sigma of x over
+    the first ``NEAR_POINTS`` points (``sigma_lat_m``) and ``speed_m_s`` the speed's mean sigma over
+    all points (``sigma_v_m_s``, [m/s])."""
+
+    per_point_m: np.ndarray
+    mean_m: float
+    lateral_m: float
+    speed_m_s: float
+
+    @classmethod
+    def from_log_var(cls, log_var: torch.Tensor) -> PlanSigma:
+        sigma = torch.exp(0.5 * log_var[0]).double()
+        xy = sigma[:, :2]
+        return cls(xy.mean(dim=1).numpy(), float(xy.mean()), float(xy[:NEAR_POINTS, 0].mean()),
+                   float(sigma[:, 2].mean()))
