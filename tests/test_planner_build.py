@@ -5,7 +5,7 @@ import pytest
 import torch
 
 from agents.closed_loop.plan_signals import NEAR_POINTS, PlanSigma
-from agents.driving.build import PlannerOptions, build_planner, build_speed_planner
+from agents.driving.build import PlannerOptions, build_planner, build_planner_beside
 from agents.driving.ensemble import EnsemblePlanner
 from agents.driving.mc_dropout import McDropoutPlanner
 from agents.driving.planner import TrajectoryPlanner
@@ -52,7 +52,7 @@ def test_each_option_builds_its_planner():
     ens = build_planner(first, PlannerOptions(fused=False, ensemble_checkpoints=[other]))
     assert isinstance(ens.planner, EnsemblePlanner) and len(ens.planner.members) == 2
     assert ens.spread_signal == "ensemble_spread_m"
-    speed, name = build_speed_planner(other, PlannerOptions(fused=False))
+    speed, name = build_planner_beside(other, PlannerOptions(fused=False))
     assert type(speed) is TrajectoryPlanner and name == "vtgnet"
 
 

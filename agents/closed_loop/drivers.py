@@ -28,7 +28,7 @@ from agents.closed_loop.plan_signals import PlanJump, PlanSigma
 from agents.closed_loop.safe_stop import DECEL_M_S2, SafeStop
 from agents.closed_loop.tracker import TrajectoryTracker, YawRate, gains_for
 from agents.data.frames import to_model_frames
-from agents.driving.build import PlannerOptions, build_planner, build_speed_planner
+from agents.driving.build import PlannerOptions, build_planner, build_planner_beside
 from agents.registry import get as get_model
 from agents.release import released
 from agents.train.checkpoint import load_model
@@ -124,7 +124,7 @@ class TrajectoryAgent:
         self.speed_planner = None
         self.speed_model_name = None
         if speed_checkpoint:
-            self.speed_planner, self.speed_model_name = build_speed_planner(speed_checkpoint, options)
+            self.speed_planner, self.speed_model_name = build_planner_beside(speed_checkpoint, options)
         self.tracker: TrajectoryTracker | None = None
         self.last_plan: np.ndarray | None = None
         self.last_plan_sigma_m: np.ndarray | None = None

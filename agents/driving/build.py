@@ -4,7 +4,7 @@
     built = build_planner("vtgnet.pt", options)
     built.planner.step(image, x, y, yaw, speed, command)             # -> TrajectoryOutput
     built.spread_signal                                               # "ensemble_spread_m" (or None)
-    speed_planner, name = build_speed_planner("other.pt", options)   # a second model for the speeds
+    speed_planner, name = build_planner_beside("other.pt", options)  # a speed model, a member
 
 One checkpoint plans with its own driving-time planner (``agents.driving.planner.planner_for``; VTGNet
 with its fused copy unless ``fused`` is False). Around it, at most one of two ways to read the
@@ -37,7 +37,7 @@ class PlannerOptions:
     fused: None: VTGNet's fused inference copy where the model is the full VTGNet; True: fused or an
         error; False: the model's own forward.
     mc_dropout_samples: >= 2: plans drawn with feature dropout on, their spread traced (0: off).
-    ensemble_checkpoints: further trajectory checkpoints planning beside the first (): none).
+    ensemble_checkpoints: further trajectory checkpoints planning beside the first ((): none).
     ensemble_drive: which of the ensemble's plans is driven (``agents.driving.ensemble.DRIVES``).
     """
 
@@ -93,12 +93,12 @@ def build_planner(checkpoint: str, options: PlannerOptions) -> BuiltPlanner:
     else:
         planner = planner_for(model, task, options.straight_history, options.current_frame_only, fused)
     if options.ensemble_checkpoints:
-        members = [planner] + [build_speed_planner(path, options)[0] for path in options.ensemble_checkpoints]
+        members = [planner] + [build_planner_beside(path, options)[0] for path in options.ensemble_checkpoints]
         planner = EnsemblePlanner(members, options.ensemble_drive)
     return BuiltPlanner(planner, model, name, fused, options.spread_signal)
 
 
-def build_speed_planner(checkpoint: str, options: PlannerOptions) -> tuple[Any, str]:
+def build_planner_beside(checkpoint: str, options: PlannerOptions) -> tuple[Any, str]:
     """(the driving-time planner, the model's registry name) of a further trajectory checkpoint beside the
     agent's own (a speed model, an ensemble member): the same history options, fused as ``options.fused``
     says, no dropout samples."""
