@@ -160,25 +160,24 @@ class TrajectoryAgent:
         self.last_plan = plan
         if out.attention is not None:
             self.last_attention = out.attention[0].double().numpy()  # over the 12 past steps, for videos
-        if out.log_var is not None:
-            sigma = PlanSigma.from_log_var(out.log_var)
+        sigma = None if out.log_var is None else PlanSigma.from_log_var(out.log_var)
+        if sigma is not None:
             self.last_plan_sigma_m = sigma.per_point_m  # for the video overlay
             self.last_uncertainty, self.last_lateral_sigma_m = sigma.mean_m, sigma.lateral_m
             self.last_speed_sigma_m_s = sigma.speed_m_s
         self.last_plan_jump_m = self.plan_jump.update(plan[:, :2], x, y, yaw)
-        speed_out, speed_name = out, self.model_name
+        speed_out, speed_name, speed_sigma = out, self.model_name, sigma
         if self.speed_planner is not None:
             speed_out = self.speed_planner.step(obs["image"], x, y, yaw, speed, int(obs["command"]))
             speed_name = self.speed_model_name
+            speed_sigma = None if speed_out.log_var is None else PlanSigma.from_log_var(speed_out.log_var)
         self.last_speed_plan = speed_out.trajectory[0].double().numpy()  # as the network gave it
         speed_plan = self.last_speed_plan.copy()
         if self.cautious_sigmas:
-            if speed_out.log_var is None:
+            if speed_sigma is None:
                 raise ValueError(f"cautious_sigmas needs a model that predicts its uncertainty; {speed_name!r} does not")
-            sigma_v = torch.exp(0.5 * speed_out.log_var[0, :, 2]).double().numpy()
-            speed_plan[:, 2] = np.maximum(speed_plan[:, 2] - self.cautious_sigmas * sigma_v, 0.0)
-        uncertainty = self.last_uncertainty if speed_out is out else (
-            None if speed_out.log_var is None else PlanSigma.from_log_var(speed_out.log_var).mean_m)
+            speed_plan[:, 2] = np.maximum(speed_plan[:, 2] - self.cautious_sigmas * speed_sigma.speed_per_point_m_s, 0.0)
+        uncertainty = None if speed_sigma is None else speed_sigma.mean_m
         spread = self.planner.last_spread_m if self.spread_signal else None
         self.safe_stopping = self.safe_stop.update(uncertainty, spread, speed, self.tracker.dt_s)
         if self.safe_stopping:  # the plan's path, at speeds that brake to a stop along it

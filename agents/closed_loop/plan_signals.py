@@ -59,17 +59,18 @@ class PlanSigma:
     """A plan's predicted uncertainty (``from_log_var``: the first sample's [22, 3] log-variances of x,
     y [m^2] and v [(m/s)^2]): ``per_point_m`` the mean sigma of x and y at each point [m] (the video's
     band), ``mean_m`` that over all points (the signal ``sigma_m``), ``lateral_m`` the sigma of x over
-    the first ``NEAR_POINTS`` points (``sigma_lat_m``) and ``speed_m_s`` the speed's mean sigma over
-    all points (``sigma_v_m_s``, [m/s])."""
+    the first ``NEAR_POINTS`` points (``sigma_lat_m``), ``speed_per_point_m_s`` the speed's sigma at
+    each point [m/s] and ``speed_m_s`` its mean over all points (``sigma_v_m_s``, [m/s])."""
 
     per_point_m: np.ndarray
     mean_m: float
     lateral_m: float
+    speed_per_point_m_s: np.ndarray
     speed_m_s: float
 
     @classmethod
     def from_log_var(cls, log_var: torch.Tensor) -> PlanSigma:
         sigma = torch.exp(0.5 * log_var[0]).double()
-        xy = sigma[:, :2]
-        return cls(xy.mean(dim=1).numpy(), float(xy.mean()), float(xy[:NEAR_POINTS, 0].mean()),
-                   float(sigma[:, 2].mean()))
+        xy, v = sigma[:, :2], sigma[:, 2]
+        return cls(xy.mean(dim=1).numpy(), float(xy.mean()), float(xy[:NEAR_POINTS, 0].mean()), v.numpy(),
+                   float(v.mean()))

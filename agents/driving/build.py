@@ -84,7 +84,7 @@ class BuiltPlanner:
 
 def build_planner(checkpoint: str, options: PlannerOptions) -> BuiltPlanner:
     """The planner of trajectory checkpoint ``checkpoint`` under ``options``."""
-    mc_samples = int(options.mc_dropout_samples)
+    mc_samples = options.mc_dropout_samples
     model, name, task, fused = load_trajectory_model(checkpoint, False if mc_samples else options.fused)
     if mc_samples:
         if task != "trajectory":
