@@ -262,6 +262,44 @@ def test_sigterm_mid_epoch_keeps_the_progress_and_resume_goes_on_from_it():
     assert steps == sorted(set(steps))
 
 
+def test_a_signal_delivered_to_another_thread_during_the_step_is_acted_on_after_it():
+    """SIGTERM sent while the step runs, and taken by another thread (as the kernel does when the main
+    thread masks it, with torch's threads about): its handler runs after the block, not inside it."""
+    import os
+    import signal
+    import threading
+
+    from agents.train.loop import _signals_deferred
+
+    seen: list[str] = []
+    go, sent = threading.Event(), threading.Event()
+
+    def send() -> None:  # started before the block, so this thread does not mask the signal
+        go.wait(10)
+        os.kill(os.getpid(), signal.SIGTERM)
+        sent.set()
+
+    def handler(signum, frame) -> None:
+        seen.append("handler")
+
+    old = signal.signal(signal.SIGTERM, handler)
+    sender = threading.Thread(target=send)
+    sender.start()
+    try:
+        with _signals_deferred():
+            go.set()
+            assert sent.wait(10)
+            for _ in range(100_000):  # bytecodes, where a pending Python handler would run
+                pass
+            seen.append("block done")
+        assert seen == ["block done", "handler"]
+        assert signal.getsignal(signal.SIGTERM) is handler  # put back as it was
+    finally:
+        go.set()
+        sender.join()
+        signal.signal(signal.SIGTERM, old)
+
+
 def test_route_part_of_each_sample_follows_its_episodes_commands():
     """A left turn of 10 steps, then straight: the 45 steps (3 s at 15 Hz) after it are its exit, the
     rest straight, per episode."""

@@ -12,6 +12,7 @@ import json
 import math
 import os
 import signal
+import threading
 import time
 from collections.abc import Callable
 from contextlib import contextmanager
@@ -73,15 +74,33 @@ def _epoch_seed(seed: int, epoch: int) -> int:
 
 @contextmanager
 def _signals_deferred():
-    """Hold SIGINT and SIGTERM until the block ends. An interrupt inside ``optimizer.step`` could leave
-    Adam's state half-made (a parameter's first step sets ``exp_avg`` before ``exp_avg_sq``), and the
-    checkpoint written on the way out then fails to resume (KeyError 'exp_avg_sq')."""
-    blocked = {signal.SIGINT, signal.SIGTERM}
-    old = signal.pthread_sigmask(signal.SIG_BLOCK, blocked)
+    """Hold SIGINT and SIGTERM until the block ends, then act on them as their handlers would have.
+    An interrupt inside ``optimizer.step`` could leave Adam's state half-made (a parameter's first step
+    sets ``exp_avg`` before ``exp_avg_sq``), and the checkpoint written on the way out then fails to
+    resume (KeyError 'exp_avg_sq').
+
+    The Python-level handlers are swapped for one that only records the signal. Blocking the signals
+    with ``pthread_sigmask`` is not enough: it masks the main thread only, the kernel then hands the
+    signal to one of torch's threads, and Python still runs the handler in the main thread at its next
+    bytecode, inside the step. Off the main thread (where handlers cannot be set) the block runs as is."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    caught: list[int] = []
+    held = [s for s in (signal.SIGINT, signal.SIGTERM) if signal.getsignal(s) is not None]  # None: set outside Python
+    old = {s: signal.signal(s, lambda signum, frame: caught.append(signum)) for s in held}
     try:
         yield
     finally:
-        signal.pthread_sigmask(signal.SIG_SETMASK, old)
+        for s, handler in old.items():
+            signal.signal(s, handler)
+        for s in dict.fromkeys(caught):  # each signal once, in the order it came
+            handler = old[s]
+            if callable(handler):
+                handler(s, None)
+            elif handler == signal.SIG_DFL:
+                signal.raise_signal(s)
+            # SIG_IGN (SIGINT under nohup ... &): ignored, as it would have been
 
 
 def evaluate_loss(task: Any, model: torch.nn.Module, data: OfflineData, split: str,
