@@ -208,6 +208,21 @@ def test_turn_limit_holds_the_target_under_a_turn_command_only():
         gains_for(car, {"turn_max_speed_m_s": 0.0})
 
 
+def test_speed_scale_slows_the_plan_in_proportion_where_a_lower_cap_clips_it():
+    """At 8 m/s on a plan that slows from 11 to 8 m/s, a cap at 8 m/s holds the speed (the slowdown is
+    clipped away), while speed_scale 0.7 brakes (0.7 x the plan's 10.6 m/s 0.4 s ahead = 7.4) and holds 7.7 on an
+    11 m/s cruise."""
+    car = VEHICLES["car"]
+    plan = arc_plan(1e6, v=11.0)
+    plan[:, 2] = np.linspace(11.0, 8.0, len(plan))
+    scaled = TrajectoryTracker(car, gains_for(car, {"speed_scale": 0.7}))
+    capped = TrajectoryTracker(car, gains_for(car, {"max_speed_m_s": 8.0}))
+    assert scaled.act(plan, 8.0)[2] > 0.0 and capped.act(plan, 8.0)[2] == 0.0
+    assert scaled.act(arc_plan(1e6, v=11.0), 7.7)[2] == 0.0  # 0.7 x 11 = 7.7: no braking at 7.7 m/s
+    with pytest.raises(ValueError, match="speed_scale must be in \\(0, 1\\]"):
+        gains_for(car, {"speed_scale": 1.5})
+
+
 def test_tracker_overrides_are_checked_by_name_and_value():
     with pytest.raises(ValueError, match="unknown tracker gains \\['profile_brake'\\]"):
         gains_for(VEHICLES["car"], {"profile_brake": 1.0})

@@ -25,6 +25,8 @@ braking) from its spec and its gains from ``TRACKER_GAINS``.
   ``curve_decel_m_s2`` before it, the expert's rule for the route's curves applied to the plan.
 * Turns (``turn_max_speed_m_s``, off unless set): under a left or right command the target never
   exceeds this speed (the driver passes ``turning``; the tracker sees no route).
+* Scaling (``speed_scale``, 1 unless set): every speed of the plan times this factor, before all of
+  the above.
 
 A trajectory is 22 points (x right [m], y forward [m], v [m/s]) in the body frame at the current step,
 ``TRAJECTORY_DT_S`` apart (2 control steps at 15 Hz), as VTGNet predicts them. Its origin is the
@@ -112,6 +114,12 @@ class TrackerGains:
     turn_max_speed_m_s: under a turn command (left or right: from 20 m before the junction to the end
         of its connector) the target never exceeds this (inf: off). The expert drives those parts at
         a median 5.7 m/s, the released VTGNet its left turns at 7.6 (``experiments.failure_place``) [m/s].
+    speed_scale: every speed of the plan is multiplied by this before it is tracked, in (0, 1] (1: as
+        planned). Unlike a lower ``max_speed_m_s``, which clips a hedged slowdown from cruise away, it
+        keeps each slowdown in proportion, and the stops where they are (a stop scaled is still one).
+        Measured (stop 47, ``experiments/results/speed_tracking/``): 0.72 drove at a median 1.7 m/s and
+        timed out in 24 of 25 episodes; the plan's speed follows the past motion, so a scaled plan
+        shrinks towards rest step by step.
     """
 
     lookahead_min_m: float = 3.0
@@ -138,6 +146,7 @@ class TrackerGains:
     curve_decel_m_s2: float = 2.5
     min_curve_speed_m_s: float = 12.0 / 3.6
     turn_max_speed_m_s: float = math.inf
+    speed_scale: float = 1.0
 
     def __post_init__(self) -> None:
         if not self.profile_decel_min_m_s2 >= 0:
@@ -162,6 +171,8 @@ class TrackerGains:
             raise ValueError(f"min_curve_speed_m_s must be >= 0 and finite, got {self.min_curve_speed_m_s}")
         if not self.turn_max_speed_m_s > 0:
             raise ValueError(f"turn_max_speed_m_s must be > 0 (inf: off), got {self.turn_max_speed_m_s}")
+        if not 0 < self.speed_scale <= 1:
+            raise ValueError(f"speed_scale must be in (0, 1] (1: the plan's speeds), got {self.speed_scale}")
 
     def commits_stop(self, trajectory: np.ndarray, speed: float) -> bool:
         """Whether a plan ending slower than ``commit_stop_end_speed_m_s`` is driven as a stop at ``speed`` [m/s]."""
@@ -338,6 +349,8 @@ class TrajectoryTracker:
         where the target is held to ``turn_max_speed_m_s``."""
         steer = self.steer(np.asarray(trajectory, dtype=float), speed, yaw_rate)
         trajectory = np.asarray(trajectory if speed_plan is None else speed_plan, dtype=float)
+        if self.gains.speed_scale != 1.0:
+            trajectory = trajectory * np.array([1.0, 1.0, self.gains.speed_scale])
         target = self.target_speed(trajectory, speed)
         if math.isfinite(self.gains.urgent_slowdown_m_s):
             slowest = max(float(trajectory[:, 2].min()), 0.0)
