@@ -18,7 +18,7 @@ demo: install
 	$(PY) -m vtg_gym.tools.demo
 
 test: install
-	$(PY) -m pytest -q -n 2 --dist loadfile --durations=15 tests
+	$(PY) -m pytest -q -n 2 --dist loadfile --no-loadscope-reorder --durations=15 tests
 
 test-fast: install
 	$(PY) -m pytest -q -m "not slow" tests

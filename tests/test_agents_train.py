@@ -105,6 +105,7 @@ def _rows(path):
         return list(csv.DictReader(f))
 
 
+@pytest.mark.slow
 def test_training_writes_checkpoints_logs_and_resumes_exactly():
     out_a, out_b = scratch_dir("run_a"), scratch_dir("run_b")
     quiet = lambda *_: None  # noqa: E731
@@ -195,6 +196,7 @@ def _tiny_training(name: str, steps: int):
     return before, measure()
 
 
+@pytest.mark.slow
 def test_a_model_overfits_a_tiny_fixture():
     """M1 (VTGNet without the uncertainty head: its loss is the squared error) in 500 steps: the
     training loss falls at least 10x. At a constant 3e-3 the loss wanders on its way down, and where it
@@ -205,6 +207,7 @@ def test_a_model_overfits_a_tiny_fixture():
     assert loss1 < loss0 / 10, (loss0, loss1)
 
 
+@pytest.mark.slow
 def test_vtgnet_learns_a_tiny_fixture():
     """The heteroscedastic loss can go below zero (it is a negative log-likelihood), so "10x lower"
     is not defined for it; in 300 steps VTGNet must lower it by a nat per output and cut its

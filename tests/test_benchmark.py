@@ -184,6 +184,7 @@ def test_dynamic_task_with_workers(tmp_path):
     assert run["results"]["TrainingConditions-Dynamic"]["success_rate"] == 1.0  # the README: 100% on the grid
 
 
+@pytest.mark.slow
 def test_ctrl_c_mid_run_then_resume_gives_every_episode_once_and_the_same_results(tmp_path):
     import signal
     import subprocess

@@ -401,6 +401,7 @@ def test_wrong_kind_of_checkpoint_is_a_clear_error(checkpoints):
         make_agent("vtgnet", checkpoint=checkpoints["cilrs_pp"])
 
 
+@pytest.mark.slow
 def test_benchmark_runs_a_learned_agent(checkpoints, tmp_path):
     from vtg_gym.benchmark import main
 

@@ -140,6 +140,7 @@ def _wait_until_group_gone(pgid, timeout=120):
         time.sleep(0.1)
 
 
+@pytest.mark.slow
 def test_sigint_then_sigkill_then_resume_loses_nothing(tmp_path):
     out = tmp_path / "ds"
     proc = _start(out)

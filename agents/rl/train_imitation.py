@@ -240,7 +240,10 @@ def train_dagger(cfg: ILConfig, out: Path) -> dict:
                     return obs, dones
 
                 drive_until(step, collector.reset(), per_round - have, cfg.n_envs)
-            trainer.extend_and_update(dict(n_epochs=cfg.epochs, progress_bar=False, log_interval=10**9))
+            # log_rollouts_venv=None: imitation's DAgger otherwise drives 5 more episodes of the new policy
+            # at every round's first batch, only to log their returns (most of a short run's time).
+            trainer.extend_and_update(dict(n_epochs=cfg.epochs, progress_bar=False, log_interval=10**9,
+                                           log_rollouts_venv=None))
             tmp = progress.with_suffix(".tmp")
             torch.save({"round": trainer.round_num, "policy": trainer.policy.state_dict()}, tmp)
             tmp.replace(progress)
