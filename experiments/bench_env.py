@@ -25,7 +25,7 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 import gymnasium as gym  # noqa: E402
 import numpy as np  # noqa: E402
-import pybullet as p  # noqa: E402
+from vtg_gym.bullet import pybullet as p  # noqa: E402
 import pybullet_data  # noqa: E402
 
 import vtg_gym  # noqa: E402,F401

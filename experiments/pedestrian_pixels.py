@@ -103,7 +103,7 @@ class Scene:
 
     def place(self, distance_m: float | None) -> None:
         """The person ``distance_m`` ahead of the camera on the route's centre line (None: hidden away)."""
-        import pybullet as p
+        from vtg_gym.bullet import pybullet as p
 
         body, client = self.bodies.ids[self.person], self.bodies.client
         if distance_m is None:

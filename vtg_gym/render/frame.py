@@ -6,7 +6,7 @@ from dataclasses import dataclass
 from functools import lru_cache
 
 import numpy as np
-import pybullet as p
+from vtg_gym.bullet import pybullet as p
 
 from vtg_gym.render.ground import LOT, MARKING, ROAD, SIDEWALK  # noqa: F401  (re-exported classes)
 from vtg_gym.sensors.camera import Lighting

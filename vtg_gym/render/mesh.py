@@ -11,7 +11,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-import pybullet as p
+from vtg_gym.bullet import pybullet as p
 from PIL import Image
 
 RGB = tuple[float, float, float]

@@ -8,7 +8,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-import pybullet as p
+from vtg_gym.bullet import pybullet as p
 
 from vtg_gym.vehicles.spec import CameraMount
 

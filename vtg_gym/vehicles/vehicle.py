@@ -17,7 +17,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import pybullet as p
+from vtg_gym.bullet import pybullet as p
 
 from vtg_gym.geometry import yaw_to_quaternion
 from vtg_gym.vehicles.spec import VehicleSpec

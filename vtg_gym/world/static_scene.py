@@ -8,7 +8,7 @@ its own and pays for every triangle in the scene.
 from __future__ import annotations
 
 import numpy as np
-import pybullet as p
+from vtg_gym.bullet import pybullet as p
 
 from vtg_gym.geometry import yaw_to_quaternion
 from vtg_gym.render.mesh import Palette, palette_texture

@@ -6,7 +6,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import pybullet as p
+from vtg_gym.bullet import pybullet as p
 
 from vtg_gym.render.frame import OBJECT, SKY, Frame, ground_shade
 from vtg_gym.render.ground import GroundCaster, ground_map
