@@ -62,7 +62,9 @@ class TrackerGains:
         from the rear axle, ``clip(min + gain * speed, min, max)`` [m, s, m].
     yaw_damping: steering correction per radian of difference between the pure-pursuit angle and the
         angle the measured yaw rate implies [-] (0: none).
-    speed_preview_s: the target speed is the trajectory's speed this far ahead [s].
+    speed_preview_s: the target speed is the trajectory's speed this far ahead [s]. With the released
+        VTGNet on the grid's Dynamic tasks 0.8 s tied with 0.4 and 0.2 s lost (stop 48,
+        ``experiments/results/speed_tracking/``).
     pull_away_speed_m_s, pull_away_preview_s: below this speed the target is read this far ahead
         instead: a learned plan from rest hedges between waiting and going, and its first points are
         too slow to overcome standstill, while it does say where it means to be in a second (the
