@@ -59,7 +59,9 @@ class TrackerGains:
     """Gains of the trajectory tracker for one vehicle.
 
     lookahead_min_m, lookahead_gain_s, lookahead_max_m: pure-pursuit look-ahead along the trajectory
-        from the rear axle, ``clip(min + gain * speed, min, max)`` [m, s, m].
+        from the rear axle, ``clip(min + gain * speed, min, max)`` [m, s, m]. With the released VTGNet
+        (stop 48, ``experiments/results/speed_tracking/``) a gain of 0.3 for both vehicles tied over
+        the 20-episode grid (better on the Empty tasks, worse in traffic) and 0.6 lost.
     yaw_damping: steering correction per radian of difference between the pure-pursuit angle and the
         angle the measured yaw rate implies [-] (0: none).
     speed_preview_s: the target speed is the trajectory's speed this far ahead [s]. With the released
