@@ -23,6 +23,21 @@ def test_a_log_gets_one_line_per_update_and_no_flood():
     assert 1 <= len(lines) <= 3 and "1000/1000" in lines[-1] and lines[-1].startswith("train")
 
 
+def test_a_finished_run_ends_on_one_line_even_when_the_interval_passed_before_its_last_update(monkeypatch):
+    import vtg_gym.progress as progress
+
+    monkeypatch.setattr(progress, "LOG_INTERVAL_S", 0.0)  # every update may write: the interval always passed
+    log = io.StringIO()
+    bar = progress.progress_bar(3, desc="benchmark", unit="ep", stream=log)
+    for outcome in ("success", "timeout", "success"):
+        bar.update(1)
+        bar.set_postfix(last=outcome)
+    bar.close()
+    lines = log.getvalue().splitlines()
+    assert [line.split("|")[0].split()[-1] for line in lines] == ["0%", "33%", "67%", "100%"]
+    assert lines[-1].endswith("last=success]")
+
+
 def test_a_terminal_gets_the_redrawn_bar():
     tty = _Tty()
     bar = progress_bar(50, desc="collect", stream=tty, mininterval=0)

@@ -33,10 +33,18 @@ def _log_bar_class():
     from tqdm import tqdm
 
     class LogBar(tqdm):
-        """A bar for logs: a new postfix waits for the next line instead of forcing one."""
+        """A bar for logs: a new postfix waits for the next line instead of forcing one, and the last
+        update leaves its line to ``close()`` (which always writes it), so a finished run ends on one
+        100% line rather than two."""
 
         def set_postfix(self, ordered_dict=None, refresh=False, **kwargs):  # noqa: D102
             super().set_postfix(ordered_dict, refresh=False, **kwargs)
+
+        def update(self, n=1):  # noqa: D102
+            if self.total is not None and self.n + n >= self.total:
+                self.n += n
+                return None
+            return super().update(n)
 
     return LogBar
 
