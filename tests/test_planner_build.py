@@ -45,13 +45,14 @@ def test_the_spread_signal_is_named_by_the_options():
 def test_each_option_builds_its_planner():
     first, other = _checkpoint("build_a", 0), _checkpoint("build_b", 1)
     plain = build_planner(first, PlannerOptions(fused=False))
-    assert type(plain.planner) is TrajectoryPlanner and not plain.fused and plain.spread_signal is None
+    assert type(plain.planner) is TrajectoryPlanner and not plain.fused
+    assert not hasattr(plain.planner, "last_spread_m")  # a single plan: no spread to read
     assert plain.model_name == "vtgnet"
     mc = build_planner(first, PlannerOptions(mc_dropout_samples=3))
-    assert isinstance(mc.planner, McDropoutPlanner) and not mc.fused and mc.spread_signal == "mc_spread_m"
+    assert isinstance(mc.planner, McDropoutPlanner) and not mc.fused and hasattr(mc.planner, "last_spread_m")
     ens = build_planner(first, PlannerOptions(fused=False, ensemble_checkpoints=[other]))
     assert isinstance(ens.planner, EnsemblePlanner) and len(ens.planner.members) == 2
-    assert ens.spread_signal == "ensemble_spread_m"
+    assert hasattr(ens.planner, "last_spread_m")
     speed, name = build_planner_beside(other, PlannerOptions(fused=False))
     assert type(speed) is TrajectoryPlanner and name == "vtgnet"
 

@@ -1,6 +1,7 @@
 """vtg_gym.progress: a bar in a terminal, a few plain lines in a log."""
 
 import io
+import time
 
 from vtg_gym.progress import progress_bar
 
@@ -36,6 +37,21 @@ def test_a_finished_run_ends_on_one_line_even_when_the_interval_passed_before_it
     lines = log.getvalue().splitlines()
     assert [line.split("|")[0].split()[-1] for line in lines] == ["0%", "33%", "67%", "100%"]
     assert lines[-1].endswith("last=success]")
+
+
+def test_a_line_the_monitor_wrote_restarts_the_interval(monkeypatch):
+    import vtg_gym.progress as progress
+
+    monkeypatch.setattr(progress, "LOG_INTERVAL_S", 0.5)
+    log = io.StringIO()
+    bar = progress.progress_bar(10, desc="benchmark", unit="ep", stream=log)
+    bar.update(1)
+    time.sleep(0.6)
+    bar.refresh()  # what tqdm's monitor thread does when maxinterval passed without a line
+    bar.update(1)  # at once: the interval restarted with the monitor's line, so no second line
+    lines = log.getvalue().splitlines()
+    bar.close()
+    assert len(lines) == 2 and "0/10" in lines[0] and "1/10" in lines[1], lines
 
 
 def test_a_terminal_gets_the_redrawn_bar():

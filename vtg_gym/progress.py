@@ -33,12 +33,19 @@ def _log_bar_class():
     from tqdm import tqdm
 
     class LogBar(tqdm):
-        """A bar for logs: a new postfix waits for the next line instead of forcing one, and the last
-        update leaves its line to ``close()`` (which always writes it), so a finished run ends on one
-        100% line rather than two."""
+        """A bar for logs: a new postfix waits for the next line instead of forcing one; a line written
+        by ``refresh()`` (tqdm's monitor thread calls it when ``maxinterval`` passes without a line)
+        restarts the interval, so the next update does not write a second line right after it; and the
+        last update leaves its line to ``close()`` (which always writes it), so a finished run ends on
+        one 100% line rather than two."""
 
         def set_postfix(self, ordered_dict=None, refresh=False, **kwargs):  # noqa: D102
             super().set_postfix(ordered_dict, refresh=False, **kwargs)
+
+        def refresh(self, *args, **kwargs):  # noqa: D102
+            written = super().refresh(*args, **kwargs)
+            self.last_print_n, self.last_print_t = self.n, self._time()
+            return written
 
         def update(self, n=1):  # noqa: D102
             if self.total is not None and self.n + n >= self.total:
@@ -60,4 +67,4 @@ def progress_bar(total: int, *, initial: int = 0, desc: str = "", unit: str = "i
         return tqdm(total=total, initial=initial, desc=desc, unit=unit, disable=disable, file=stream,
                     dynamic_ncols=True, **options)
     return _log_bar_class()(total=total, initial=initial, desc=desc, unit=unit, disable=disable, file=_Lines(stream),
-                            mininterval=LOG_INTERVAL_S, maxinterval=LOG_INTERVAL_S, ncols=110, ascii=True, **options)
+                            mininterval=LOG_INTERVAL_S, maxinterval=LOG_INTERVAL_S, miniters=1, ncols=110, ascii=True, **options)

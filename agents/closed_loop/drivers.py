@@ -120,7 +120,7 @@ class TrajectoryAgent:
         torch.set_num_threads(int(threads))
         built = build_planner(checkpoint or str(released(release)), options)
         self.planner, self.model, self.model_name, self.fused = built.planner, built.model, built.model_name, built.fused
-        self.spread_signal = built.spread_signal  # the traced spread's name, or None
+        self.spread_signal = options.spread_signal  # the traced spread's name, or None
         self.speed_planner = None
         self.speed_model_name = None
         if speed_checkpoint:

@@ -3,7 +3,7 @@
     options = PlannerOptions(ensemble_checkpoints=("a.pt", "b.pt"))   # checked here, before any loading
     built = build_planner("vtgnet.pt", options)
     built.planner.step(image, x, y, yaw, speed, command)             # -> TrajectoryOutput
-    built.spread_signal                                               # "ensemble_spread_m" (or None)
+    options.spread_signal                                             # "ensemble_spread_m" (or None)
     speed_planner, name = build_planner_beside("other.pt", options)  # a speed model, a member
 
 One checkpoint plans with its own driving-time planner (``agents.driving.planner.planner_for``; VTGNet
@@ -72,14 +72,13 @@ class PlannerOptions:
 @dataclass
 class BuiltPlanner:
     """What ``build_planner`` made: the planner (``reset()``, ``step(...)``, and ``last_spread_m`` [m]
-    where ``spread_signal`` is set), the first checkpoint's model, its registry name, whether it plans
-    fused, and the name of the spread signal (None: a single plan)."""
+    where the options' ``spread_signal`` is set), the first checkpoint's model, its registry name and
+    whether it plans fused."""
 
     planner: Any
     model: torch.nn.Module
     model_name: str
     fused: bool
-    spread_signal: str | None
 
 
 def build_planner(checkpoint: str, options: PlannerOptions) -> BuiltPlanner:
@@ -95,7 +94,7 @@ def build_planner(checkpoint: str, options: PlannerOptions) -> BuiltPlanner:
     if options.ensemble_checkpoints:
         members = [planner] + [build_planner_beside(path, options)[0] for path in options.ensemble_checkpoints]
         planner = EnsemblePlanner(members, options.ensemble_drive)
-    return BuiltPlanner(planner, model, name, fused, options.spread_signal)
+    return BuiltPlanner(planner, model, name, fused)
 
 
 def build_planner_beside(checkpoint: str, options: PlannerOptions) -> tuple[Any, str]:
