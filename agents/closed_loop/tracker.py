@@ -60,8 +60,10 @@ class TrackerGains:
 
     lookahead_min_m, lookahead_gain_s, lookahead_max_m: pure-pursuit look-ahead along the trajectory
         from the rear axle, ``clip(min + gain * speed, min, max)`` [m, s, m]. With the released VTGNet
-        (stop 48, ``experiments/results/speed_tracking/``) a gain of 0.3 for both vehicles tied over
-        the 20-episode grid (better on the Empty tasks, worse in traffic) and 0.6 lost.
+        (stops 48-49, ``experiments/results/speed_tracking/``) a gain of 0.3 for both vehicles tied over
+        the 20-episode grid (78 of 120 against 77) and 0.6 lost; on Table IV's 60 episodes a task, 0.3
+        tied on the car (7 better, 7 worse) and drove the motorcycle better (22 / 9), as on the grid
+        (car 4 / 5, motorcycle 4 / 2): the motorcycle's gain is 0.3 since stop 49 (0.35 before).
     yaw_damping: steering correction per radian of difference between the pure-pursuit angle and the
         angle the measured yaw rate implies [-] (0: none).
     speed_preview_s: the target speed is the trajectory's speed this far ahead [s]. With the released
@@ -192,7 +194,7 @@ class TrackerGains:
 #: The learned planners train on the car's camera; the motorcycle's camera sits nearer its origin.
 TRACKER_GAINS: dict[str, TrackerGains] = {
     "car": TrackerGains(),
-    "motorcycle": TrackerGains(lookahead_min_m=2.5, lookahead_gain_s=0.35, lookahead_max_m=7.0, yaw_damping=1.5,
+    "motorcycle": TrackerGains(lookahead_min_m=2.5, lookahead_gain_s=0.3, lookahead_max_m=7.0, yaw_damping=1.5,
                                plan_origin_m=MOTORCYCLE.camera.forward_m - CAR.camera.forward_m),
 }
 
