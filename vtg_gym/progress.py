@@ -33,11 +33,12 @@ def _log_bar_class():
     from tqdm import tqdm
 
     class LogBar(tqdm):
-        """A bar for logs: a new postfix waits for the next line instead of forcing one; a line written
-        by ``refresh()`` (tqdm's monitor thread calls it when ``maxinterval`` passes without a line)
-        restarts the interval, so the next update does not write a second line right after it; and the
-        last update leaves its line to ``close()`` (which always writes it), so a finished run ends on
-        one 100% line rather than two."""
+        """A bar for logs: a new postfix waits for the next line instead of forcing one; every update
+        checks the clock (``miniters=1``, so tqdm's monitor thread, which refreshes only bars that
+        skip updates, leaves it alone: its refresh came right before the next update's line, two lines
+        a minute); a line written by ``refresh()`` restarts the interval all the same; and the last
+        update leaves its line to ``close()`` (which always writes it), so a finished run ends on one
+        100% line rather than two."""
 
         def set_postfix(self, ordered_dict=None, refresh=False, **kwargs):  # noqa: D102
             super().set_postfix(ordered_dict, refresh=False, **kwargs)
