@@ -68,4 +68,4 @@ def progress_bar(total: int, *, initial: int = 0, desc: str = "", unit: str = "i
         return tqdm(total=total, initial=initial, desc=desc, unit=unit, disable=disable, file=stream,
                     dynamic_ncols=True, **options)
     return _log_bar_class()(total=total, initial=initial, desc=desc, unit=unit, disable=disable, file=_Lines(stream),
-                            mininterval=LOG_INTERVAL_S, maxinterval=LOG_INTERVAL_S, miniters=1, ncols=110, ascii=True, **options)
+                            mininterval=LOG_INTERVAL_S, miniters=1, ncols=110, ascii=True, **options)
