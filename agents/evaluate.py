@@ -167,6 +167,8 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     from vtg_gym.dataset import DatasetError
 
+    out = Path(cfg.out)
+    out.mkdir(parents=True, exist_ok=True)  # an --out that cannot be a folder fails now, before the predictions
     train_cfg = doc.get("train", {}).get("config", {})
     mc = doc["model"]["config"]
     try:
@@ -176,8 +178,6 @@ def main(argv: list[str] | None = None) -> int:
     except (DatasetError, ValueError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
-    out = Path(cfg.out)
-    out.mkdir(parents=True, exist_ok=True)
     pred.save(out / "predictions.npz")
     md = metrics_markdown(pred, f"{doc['model']['name']} on {cfg.split} ({len(pred.command)} samples)")
     (out / "metrics.md").write_text(md + "\n")

@@ -36,13 +36,25 @@ ALL = "all"
 CONDITIONS = ("weather", "town", "vehicle", "traffic")
 
 
+#: The columns of a benchmark's ``episodes.csv`` that pairing reads.
+EPISODE_COLUMNS = ("task", "index", "success")
+
+
 def episode_rows(run: Path) -> dict[tuple[str, str], dict[str, str]]:
     """(task, episode index) -> that episode's row of the run's ``episodes.csv``."""
     path = run / "episodes.csv"
     if not path.is_file():
         raise ValueError(f"{run} holds no episodes.csv: give a benchmark run or results directory")
     with open(path, newline="") as f:
-        return {(row["task"], row["index"]): row for row in csv.DictReader(f)}
+        reader = csv.DictReader(f)
+        missing = [c for c in EPISODE_COLUMNS if c not in (reader.fieldnames or [])]
+        if missing:
+            raise ValueError(f"{path} is not a benchmark's episodes.csv: it lacks the column(s) {missing} "
+                             f"(has {reader.fieldnames or 'no header'})")
+        rows = {(row["task"], row["index"]): row for row in reader}
+    if not rows:
+        raise ValueError(f"{path} holds no episodes")
+    return rows
 
 
 def succeeded(row: dict[str, str]) -> bool:

@@ -27,11 +27,13 @@ from experiments.compare_runs import compare, episode_rows
 from experiments.compare_runs import render as render_comparison
 from experiments.kept_rows import kept_rows, table_order
 from experiments.paths import portable
-from vtg_gym.agent import agent_arguments
+from vtg_gym.agent import agent_arguments, agent_spec, make_agent
 from vtg_gym.benchmark.metrics import format_table
-from vtg_gym.benchmark.runner import BenchmarkConfig, run_benchmark
+from vtg_gym.benchmark.runner import BenchmarkConfig, BenchmarkError, run_benchmark
 from vtg_gym.benchmark.paper import COLUMNS, PAPER_TABLE4, column_title, grid_markdown
 from vtg_gym.benchmark.tasks import TASKS
+from vtg_gym.strict import positive_int
+
 
 def render(results: dict[str, dict], walls: dict[str, float | None], episodes: int) -> str:
     head = "| agent | " + " | ".join(column_title(t) for t in COLUMNS) + " |"
@@ -105,14 +107,28 @@ def run_row(label: str, cfg: BenchmarkConfig, runs: str | Path, out: Path, worke
     return run["results"], wall, total
 
 
-def parse_checkpoints(items: list[str]) -> dict[str, str]:
+def parse_checkpoints(items: list[str], agents: list[str]) -> dict[str, str]:
+    """``--checkpoint NAME=PATH`` items as {NAME: PATH}; each NAME must be one of ``agents``."""
     out = {}
     for item in items:
         name, sep, path = item.partition("=")
         if not sep or not name or not path:
             raise ValueError(f"--checkpoint takes NAME=PATH, got {item!r}")
+        if name not in agents:
+            raise ValueError(f"--checkpoint {item!r}: {name!r} is not one of --agents {agents}")
         out[name] = path
     return out
+
+
+def check_agent_options(agent: str, kwargs: dict) -> None:
+    """Build ``agent`` once with ``kwargs`` (a checkpoint), as its benchmark would; a ValueError saying why not."""
+    try:
+        agent_spec(agent)
+        built = make_agent(agent, **kwargs)
+    except Exception as e:  # noqa: BLE001 - any failure to build the agent is the user's options
+        raise ValueError(f"cannot make agent {agent!r}{f' with {kwargs}' if kwargs else ''}: {e}") from e
+    if hasattr(built, "close"):
+        built.close()
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -120,8 +136,8 @@ def main(argv: list[str] | None = None) -> int:
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--agents", nargs="+", default=["expert", "vtgnet", "cilrs_pp", "cilrs"],
                    help="registered agent names (in table order)")
-    p.add_argument("--episodes-per-task", type=int, default=60, help="episodes per task (the paper: 60)")
-    p.add_argument("--workers", type=int, default=2, help="benchmark worker processes")
+    p.add_argument("--episodes-per-task", type=positive_int, default=60, help="episodes per task (the paper: 60)")
+    p.add_argument("--workers", type=positive_int, default=2, help="benchmark worker processes")
     p.add_argument("--seed", type=int, default=0, help="benchmark seed: the same routes for every agent")
     p.add_argument("--checkpoint", action="append", default=[], metavar="NAME=PATH",
                    help="a checkpoint for agent NAME instead of its released one (repeatable)")
@@ -134,9 +150,11 @@ def main(argv: list[str] | None = None) -> int:
     args = p.parse_args(argv)
     out = Path(args.out)
     try:
-        checkpoints = parse_checkpoints(args.checkpoint)
-        if args.episodes_per_task < 1:
-            raise ValueError(f"--episodes-per-task must be >= 1, got {args.episodes_per_task}")
+        checkpoints = parse_checkpoints(args.checkpoint, args.agents)
+        if out.exists() and not out.is_dir():
+            raise ValueError(f"--out {out} is a file, not a directory")
+        for agent in args.agents:  # every row's agent, before the first row's grid runs
+            check_agent_options(agent, {"checkpoint": checkpoints[agent]} if agent in checkpoints else {})
         kept = kept_rows(out, "table4.md", args.agents, args.episodes_per_task) if args.keep else []
     except ValueError as e:
         print(f"error: {e}", file=sys.stderr)
@@ -155,6 +173,9 @@ def main(argv: list[str] | None = None) -> int:
         except KeyboardInterrupt:
             print("interrupted: rerun the same command to continue", file=sys.stderr)
             return 130
+        except BenchmarkError as e:
+            print(f"error: {agent}: {e}", file=sys.stderr)
+            return 2
         doc = cfg.to_json()
         arguments = agent_arguments(agent, kwargs)  # the defaults it drove with, which may change later
         for record in (doc["agent_kwargs"], arguments):  # no machine paths in the results

@@ -69,8 +69,13 @@ def test_train_help_lists_docs_and_model_options(capsys):
     (["--batch-size", "1"], "--batch-size must be >= 2"),
     (["--lr", "fast"], "argument --lr: invalid float value: 'fast'"),
     (["--image-stats", "coco"], "invalid choice: 'coco'"),
-    (["--width-mult", "-1"], "width_mult must be positive"),
+    (["--width-mult", "-1"], "width_mult must be > 0"),
+    (["--width-mult", "nan"], "width_mult must be a finite number"),
     (["--weight-decay", "-0.1"], "--weight-decay must be >= 0"),
+    (["--lr", "nan"], "--lr must be a finite number"),  # NaN passes a plain `<= 0` check
+    (["--lr", "inf"], "--lr must be a finite number"),
+    (["--split", "nan", "1", "1"], "--split must be a finite number"),
+    (["--checkpoint-every-s", "nan"], "--checkpoint-every-s must be a finite number"),
 ])
 def test_bad_values_give_clear_errors(argv, message, capsys):
     base = {"--model": "vtgnet", "--data": "d", "--out": "o"}

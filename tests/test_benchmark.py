@@ -164,11 +164,22 @@ def test_cli_errors_and_help(tmp_path, capsys):
     assert main(["--agent", "expert", "--agent-kwargs", '{"foo": 1}', "--out", str(bad), "--quiet"]) == 2
     err = capsys.readouterr().err
     assert "cannot make agent 'expert'" in err and "unknown key(s) ['foo']" in err
+    # A learned agent's unknown option names the options it takes.
+    assert main(["--agent", "vtgnet", "--agent-kwargs", '{"foo": 1}', "--out", str(bad), "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert "unexpected keyword argument 'foo'" in err and "'plan_fusion_s'" in err and "'tracker'" in err
     assert not (bad / "benchmark.json").exists()
     missing = str(tmp_path / "no_such.pt")
     assert main(["--agent", "vtgnet", "--agent-kwargs", json.dumps({"checkpoint": missing}), "--out", str(bad),
                  "--quiet"]) == 2
     assert "no_such.pt" in capsys.readouterr().err and not (bad / "benchmark.json").exists()
+    for argv, fragment in ((["--noise-period", "nan"], "--noise-period must be a finite number"),
+                           (["--no-noise", "--noise-period", "3"], "no effect with --no-noise"),
+                           (["--record-max", "2"], "no effect without --record"),
+                           (["--route-length", "100", "nan"], "--route-length MAX must be a finite number")):
+        assert main(argv + ["--out", str(bad), "--quiet"]) == 2, argv
+        assert fragment in capsys.readouterr().err, argv
+    assert not (bad / "benchmark.json").exists()
     with pytest.raises(SystemExit):
         main(["--help"])
     text = capsys.readouterr().out

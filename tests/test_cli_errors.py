@@ -2,10 +2,13 @@
 
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 
 from vtg_gym.cli_main import describe_os_error, run_main
+
+RELEASED_VTGNET = Path(__file__).resolve().parents[1] / "agents" / "checkpoints" / "vtgnet.pt"
 
 
 def test_describe_names_the_reason_and_the_path():
@@ -33,6 +36,8 @@ def test_run_main_exits_with_the_code_or_one_line(capsys):
      "--quiet", "--out"],
     ["vtg_gym.collect", "--episodes-per-weather", "1", "--weathers", "clear_day", "--quiet", "--out"],
     ["agents.rl.train_sb3", "--timesteps", "8", "--n-envs", "1", "--out"],
+    # checked before the predictions (the data need not even exist for the --out to fail first)
+    ["agents.evaluate", "--checkpoint", str(RELEASED_VTGNET), "--data", "no_such_data", "--out"],
 ])
 def test_an_output_folder_under_a_file_is_one_clear_line(tmp_path, command):
     blocker = tmp_path / "a_file"

@@ -96,6 +96,14 @@ def test_resume_rules(small, tmp_path, capsys):
     (["--weathers", "snow"], "clear_day"),
     (["--traffic", "jam"], "empty"),
     (["--agent", "nobody"], "registered agents"),
+    (["--weathers", "all,clear_day"], "'all' stands alone"),
+    (["--noise-period", "nan"], "--noise-period must be a finite number"),
+    (["--route-length", "200", "inf"], "--route-length MAX must be a finite number"),
+    # an option that only acts with another is an error without it, not silently ignored
+    (["--record-max", "5"], "no effect without --record"),
+    (["--minari-overwrite"], "no effect without --minari-id"),
+    (["--takeover-offset", "1.0"], "DAgger options"),
+    (["--takeover-hold", "2"], "DAgger options"),
 ])
 def test_bad_options_name_valid_choices(argv, fragment, tmp_path, capsys):
     traffic = [] if "--traffic" in argv else ["--traffic", "empty"]

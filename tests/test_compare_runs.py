@@ -58,6 +58,13 @@ def test_compare_runs_pairs_episodes_by_task_and_overall(tmp_path, capsys):
     (tmp_path / "nothing").mkdir()
     assert main(["--run", f"old={a}", f"x={tmp_path / 'nothing'}"]) == 2
     assert "holds no episodes.csv" in capsys.readouterr().err
+    (tmp_path / "foreign").mkdir()
+    (tmp_path / "foreign" / "episodes.csv").write_text("foo,bar\n1,2\n")
+    assert main(["--run", f"old={a}", f"x={tmp_path / 'foreign'}"]) == 2
+    assert "lacks the column(s) ['task', 'index', 'success']" in capsys.readouterr().err
+    (tmp_path / "foreign" / "episodes.csv").write_text("task,index,success\n")
+    assert main(["--run", f"old={a}", f"x={tmp_path / 'foreign'}"]) == 2
+    assert "holds no episodes" in capsys.readouterr().err
     for argv, message in ((["--run", f"old={a}"], "needs a reference and at least one run"),
                           (["--run", f"old={a}", f"old={b}"], "run names must differ"),
                           (["--run", str(a), f"new={b}"], "--run takes NAME=DIR")):

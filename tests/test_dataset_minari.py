@@ -72,6 +72,17 @@ def test_existing_id_and_missing_store_are_clear_errors_before_any_work(tmp_path
     assert "--minari-overwrite" in capsys.readouterr().err and not list(out.glob("episodes/*"))
     assert main([str(tmp_path / "nope"), "--dataset-id", "vtg/x-v0"]) == 2
     assert "no dataset at" in capsys.readouterr().err
+    # An id without its version (minari's own parser raises a TypeError on it) or of another form is refused
+    # before anything is written: by the collector before collecting, by the export before any folder.
+    for bad_id in ("vtg/driving", "bad id!!"):
+        with pytest.raises(ValueError, match="not of the form"):
+            check_dataset_id(bad_id)
+        assert main([str(tmp_path / "store"), "--dataset-id", bad_id]) == 2
+        assert "(namespace/)name-vN" in capsys.readouterr().err
+    assert collect_main(["--out", str(out), "--minari-id", "vtg/driving", "--quiet"]) == 2
+    assert "not of the form" in capsys.readouterr().err and not list(out.glob("episodes/*"))
+    assert sorted(p.name for p in (tmp_path / "minari").iterdir()) == ["vtg"]
+    assert sorted(p.name for p in (tmp_path / "minari" / "vtg").iterdir()) == ["namespace_metadata.json", "taken-v0"]
 
 
 def test_a_store_of_several_conditions_is_refused_unless_where_picks_one(tmp_path, monkeypatch, capsys):

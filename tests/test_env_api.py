@@ -108,7 +108,22 @@ def test_out_of_range_action_is_clipped_and_reported(env):
     (dict(camera=dict(height=88, widht=200)), "width"),
     (dict(route_length_m=(500, 100)), "route_length_m"),
     (dict(weather="ALL"), "'rainy_sunset', 'all'"),
-    (dict(control_hz=0), "control_hz and physics_hz must be positive"),
+    (dict(control_hz=0), "control_hz must be > 0"),
+    # nonsense that once passed: an empty weather list, a non-integer image size, a negative time limit,
+    # a route shorter than the goal tolerance (a success at the first step), NaN and inf
+    (dict(weather=[]), "non-empty tuple of names"),
+    (dict(weather=3), "non-empty tuple of names"),
+    (dict(camera=(88, 200)), "camera must be a CameraConfig or a dict"),
+    (dict(camera=dict(height=88.5)), "whole number of pixels"),
+    (dict(time_limit_extra_s=-100), "time_limit_extra_s must be >= 0"),
+    (dict(route_length_m=(1, 2)), "goal_tolerance_m"),
+    (dict(route_length_m=(200, 300, 400)), "must be \\(min, max\\)"),
+    (dict(route_length_m=(200, float("inf"))), "route_length_m must be a finite number"),
+    (dict(goal_tolerance_m=float("nan")), "goal_tolerance_m must be a finite number"),
+    (dict(control_hz=float("nan")), "control_hz must be a finite number"),
+    (dict(off_route_m=-5), "off_route_m must be >= 0"),
+    (dict(scenery_seed=-1), "scenery_seed must be an integer >= 0"),
+    (dict(reward=dict(goal=float("nan"))), "reward.goal must be a finite number"),
 ])
 def test_bad_config_names_valid_choices(kwargs, fragment):
     with pytest.raises(ValueError, match=fragment):

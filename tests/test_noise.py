@@ -101,6 +101,9 @@ def test_box_shape_clipping_and_disabled():
     (dict(min_duration_s=0.0), "durations"),
     (dict(min_magnitude=0.6, max_magnitude=0.5), "magnitudes"),
     (dict(shape="sine"), "triangle"),
+    (dict(period_s=float("nan")), "period_s must be a finite number"),  # NaN passes a plain `<= 0` check
+    (dict(period_s=float("inf")), "period_s must be a finite number"),
+    (dict(first_onset_s=float("nan")), "first_onset_s must be a finite number"),
 ])
 def test_bad_noise_config_is_a_clear_error(kwargs, fragment):
     with pytest.raises(ValueError, match=fragment):

@@ -3,6 +3,8 @@
 import json
 import shutil
 
+import pytest
+
 from experiments.table4 import COLUMNS, PAPER_TABLE4, main
 
 
@@ -49,6 +51,30 @@ def test_a_row_of_other_episodes_is_not_compared(tmp_path):
 def test_bad_checkpoint_option(capsys):
     assert main(["--checkpoint", "vtgnet"]) == 2
     assert "NAME=PATH" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("argv, fragment", [
+    (["--agents", "expert", "bogus"], "unknown agent 'bogus'"),
+    (["--agents", "expert", "vtgnet", "--checkpoint", "vtgnet=no_such.pt"], "no checkpoint at no_such.pt"),
+    (["--agents", "expert", "--checkpoint", "vtgnet=x.pt"], "'vtgnet' is not one of --agents"),
+    (["--agents", "expert", "--checkpoint", "expert=x.pt"], "unknown key(s) ['checkpoint']"),
+])
+def test_every_row_is_checked_before_the_first_runs(argv, fragment, tmp_path, capsys):
+    """A bad later row fails at once, not after the earlier rows' grids; nothing is written."""
+    runs, out = tmp_path / "runs", tmp_path / "out"
+    assert main([*argv, "--episodes-per-task", "1", "--runs", str(runs), "--out", str(out), "--quiet"]) == 2
+    assert fragment in capsys.readouterr().err
+    assert not runs.exists() and not out.exists()
+
+
+def test_out_that_is_a_file_and_zero_workers_are_refused(tmp_path, capsys):
+    blocker = tmp_path / "a_file"
+    blocker.write_text("")
+    assert main(["--agents", "expert", "--runs", str(tmp_path / "runs"), "--out", str(blocker)]) == 2
+    assert "is a file" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        main(["--agents", "expert", "--workers", "0"])
+    assert "must be >= 1" in capsys.readouterr().err
 
 
 def test_keep_holds_the_earlier_rows_in_their_place_and_refuses_another_episode_count(tmp_path):

@@ -226,7 +226,9 @@ def agent_arguments(name: str, kwargs: dict[str, Any] | None = None) -> dict[str
 
 
 def make_agent(name: str, **kwargs: Any) -> Agent:
-    """Build an agent by registered name or ``"module:factory"`` spec, passing ``kwargs`` to its factory."""
+    """Build an agent by registered name or ``"module:factory"`` spec, passing ``kwargs`` to its factory.
+    An argument the factory does not take is a TypeError that names those it does."""
+    agent_arguments(name, kwargs)
     agent = resolve_factory(name)(**kwargs)
     check_agent(agent, name)
     return agent

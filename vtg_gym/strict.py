@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import math
 import typing
 from typing import Any, TypeVar
 
@@ -59,6 +60,22 @@ def choice(value: str, choices: typing.Iterable[str], what: str) -> str:
     if value not in choices:
         raise ValueError(f"unknown {what} {value!r}; valid choices are {choices}")
     return value
+
+
+def finite(value: float, what: str, *, above: float | None = None, at_least: float | None = None) -> float:
+    """``value`` if it is a finite number, greater than ``above`` and at least ``at_least`` where given;
+    otherwise a ValueError naming ``what`` (NaN and inf fail every comparison a plain ``<= 0`` check makes)."""
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{what} must be a number, got {value!r}") from None
+    if not math.isfinite(v):
+        raise ValueError(f"{what} must be a finite number, got {value!r}")
+    if above is not None and not v > above:
+        raise ValueError(f"{what} must be > {above}, got {value!r}")
+    if at_least is not None and not v >= at_least:
+        raise ValueError(f"{what} must be >= {at_least}, got {value!r}")
+    return v
 
 
 def positive_int(text: str) -> int:

@@ -14,6 +14,7 @@ import torch
 from torch import nn
 
 from agents.nn.mobilenet_v2 import MobileNetV2
+from vtg_gym.strict import finite
 
 
 @dataclass
@@ -34,8 +35,7 @@ class FrameEncoderConfig:
     def __post_init__(self) -> None:
         if self.input_height < 16 or self.input_width < 16:
             raise ValueError(f"input size must be at least 16x16 px, got {self.input_height}x{self.input_width}")
-        if self.width_mult <= 0:
-            raise ValueError(f"width_mult must be positive, got {self.width_mult}")
+        finite(self.width_mult, "width_mult", above=0.0)
         if not 0.0 <= self.feature_dropout < 1.0:
             raise ValueError(f"feature_dropout must be in [0, 1), got {self.feature_dropout}")
         if self.feature_dim < 1:

@@ -18,6 +18,7 @@ import torch
 from torch import nn
 
 from agents.nn.weighted_batchnorm import WeightedBatchNorm2d
+from vtg_gym.strict import finite
 
 #: (expansion t, output channels c, repeats n, first stride s) of the 7 bottleneck stages: 17 blocks.
 INVERTED_RESIDUAL_SETTING: tuple[tuple[int, int, int, int], ...] = (
@@ -99,8 +100,7 @@ class MobileNetV2(nn.Module):
 
     def __init__(self, width_mult: float = 1.0, in_channels: int = 3):
         super().__init__()
-        if width_mult <= 0:
-            raise ValueError(f"width_mult must be positive, got {width_mult}")
+        finite(width_mult, "width_mult", above=0.0)
         self.width_mult = width_mult
         cin = make_divisible(STEM_CHANNELS * width_mult)
         self.last_channel = make_divisible(LAST_CHANNELS * max(1.0, width_mult))

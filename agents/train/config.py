@@ -13,6 +13,7 @@ from typing import Literal
 
 from agents import registry
 from agents.data.frames import parse_size
+from vtg_gym.strict import finite
 
 
 def native_bf16() -> bool:
@@ -169,6 +170,11 @@ class TrainConfig:
         self.data = tuple(self.data)
         if not self.data:
             raise ValueError("--data needs at least one dataset directory")
+        for name in ("lr", "lr_min_ratio", "weight_decay", "beta_nll", "history_dropout", "recovery_margin_s",
+                     "checkpoint_every_s"):  # NaN and inf pass every range check below
+            finite(getattr(self, name), f"--{name.replace('_', '-')}")
+        for ratio in self.split:
+            finite(ratio, "--split")
         if self.lr_schedule not in ("constant", "cosine"):
             raise ValueError(f"--lr-schedule must be constant or cosine, got {self.lr_schedule!r}")
         if not 0.0 <= self.lr_min_ratio <= 1.0:

@@ -5,6 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from agents.nn.frame_encoder import FrameEncoderConfig
+from vtg_gym.strict import finite
 
 
 @dataclass
@@ -32,7 +33,6 @@ class VTGNetConfig(FrameEncoderConfig):
         for name in ("motion_dim", "lstm_hidden", "lstm_layers", "head_hidden"):
             if getattr(self, name) < 1:
                 raise ValueError(f"{name} must be positive, got {getattr(self, name)}")
-        if self.attention_gain <= 0:
-            raise ValueError(f"attention_gain must be positive, got {self.attention_gain}")
+        finite(self.attention_gain, "attention_gain", above=0.0)
         if any(w < 1 for w in self.attention_widths):
             raise ValueError(f"attention_widths must be positive, got {self.attention_widths}")

@@ -8,11 +8,14 @@ import os
 import sys
 import time
 
+from vtg_gym.jobs.flags import check_noise_period, check_route_length
 from vtg_gym.jobs.recording import RECORD_CHOICES, RecordConfig
 from vtg_gym.benchmark.tasks import TASK_ALIASES, TASKS, parse_tasks
 from vtg_gym.jobs.backend import add_backend_arguments, backend_from_args
 from vtg_gym.jobs.pool import interrupt_on_signals
 from vtg_gym.strict import json_object, positive_int
+
+NOISE_PERIOD_S = 5.0  # the AddNoise benchmark's period (paper section V-A)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -31,14 +34,16 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--tasks", nargs="+", default=["all"], metavar="TASK",
                    help=f"tasks {list(TASKS)}, or {sorted(TASK_ALIASES)}")
     p.add_argument("--episodes-per-task", type=positive_int, default=60, metavar="N",
-                   help="episodes per task, split evenly over the five weathers (paper: 60 = 12 per weather)")
+                   help="episodes per task, spread over the five weathers in order, as evenly as N allows (episode i "
+                        "drives weather i*5//N; paper: 60 = 12 per weather; fewer than 5 leave weathers out)")
     p.add_argument("--workers", type=positive_int, default=os.cpu_count() or 1, metavar="N",
                    help="worker processes, one env each (1 runs in this process)")
     add_backend_arguments(p)
     p.add_argument("--seed", type=int, default=0, metavar="S",
                    help="fixes every episode's route, traffic and noise, identically for every agent")
     p.add_argument("--out", default=None, metavar="DIR", help="output directory; None: runs/benchmark/<agent>")
-    p.add_argument("--noise-period", type=float, default=5.0, metavar="S", help="seconds between steering perturbations")
+    p.add_argument("--noise-period", type=float, default=None, metavar="S",
+                   help=f"seconds between steering perturbations (None: the benchmark's {NOISE_PERIOD_S} s)")
     p.add_argument("--no-noise", action="store_true", help="disable AddNoise (a noise-free sanity run)")
     p.add_argument("--route-length", type=float, nargs=2, default=None, metavar=("MIN", "MAX"),
                    help="route length range in metres; None: the env's 200 500")
@@ -59,10 +64,12 @@ def main(argv: list[str] | None = None) -> int:
         kwargs = json_object(args.agent_kwargs, "--agent-kwargs")
         names = [x for v in args.tasks for x in v.split(",") if x]
         tasks = parse_tasks(names)
-        if args.noise_period <= 1.0:
-            raise ValueError(f"--noise-period must exceed the longest perturbation (1.0 s), got {args.noise_period}")
-        if args.route_length and not 0 < args.route_length[0] <= args.route_length[1]:
-            raise ValueError(f"--route-length: need 0 < MIN <= MAX, got {args.route_length}")
+        if args.no_noise and args.noise_period is not None:
+            raise ValueError(f"--noise-period {args.noise_period} has no effect with --no-noise; give one of them")
+        noise_period = NOISE_PERIOD_S if args.noise_period is None else args.noise_period
+        check_noise_period(noise_period)
+        if args.route_length:
+            check_route_length(*args.route_length)
         agent_spec(args.agent)
         backend = backend_from_args(args)
         record = RecordConfig(args.record, args.record_max)
@@ -75,7 +82,7 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     cfg = BenchmarkConfig(agent=args.agent, agent_kwargs=kwargs, tasks=tuple(tasks),
                           episodes_per_task=args.episodes_per_task, seed=args.seed,
-                          noise_period_s=args.noise_period, noise_enabled=not args.no_noise,
+                          noise_period_s=noise_period, noise_enabled=not args.no_noise,
                           route_length_m=tuple(args.route_length) if args.route_length else None)
     out = args.out or os.path.join("runs", "benchmark", args.agent.replace(":", "_").replace("/", "_"))
     interrupt_on_signals()

@@ -12,11 +12,13 @@ from pathlib import Path
 
 from vtg_gym.collect.plan import CollectConfig
 from vtg_gym.jobs.backend import add_backend_arguments, backend_from_args
+from vtg_gym.jobs.flags import check_noise_period, check_route_length
 from vtg_gym.jobs.pool import interrupt_on_signals
 from vtg_gym.jobs.recording import RECORD_CHOICES, RecordConfig
 from vtg_gym.strict import positive_int
 
 DEFAULT_OUT = "data/vtg_driving"
+DEFAULT_TAKEOVER_HOLD_S = 1.0
 
 
 def split_names(values: list[str] | None) -> list[str]:
@@ -31,6 +33,8 @@ def pick(values: list[str], valid: list[str], what: str, flag: str) -> tuple[str
     """Validate names (or ``all``) against ``valid``; raise ValueError naming the valid choices."""
     if values == ["all"]:
         return tuple(valid)
+    if "all" in values:
+        raise ValueError(f"{flag}: 'all' stands alone (it means every {what}); got {values}")
     bad = [v for v in values if v not in valid]
     if bad or not values:
         raise ValueError(f"{flag}: unknown {what} {bad or values}; valid choices are {valid} or 'all'")
@@ -102,8 +106,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="DAgger: the labeller drives while the agent is more than M metres off its lane centre, or "
                         "while the labeller brakes hard and the agent does not, until back on the lane and no "
                         "longer braking (0: never; the episode ends where the agent fails)")
-    p.add_argument("--takeover-hold", type=float, default=1.0, metavar="S",
-                   help="DAgger: seconds back on the lane (within M/4 and 0.1 rad) before the agent drives again")
+    p.add_argument("--takeover-hold", type=float, default=None, metavar="S",
+                   help="DAgger: seconds back on the lane (within M/4 and 0.1 rad) before the agent drives again "
+                        f"(None: {DEFAULT_TAKEOVER_HOLD_S})")
     p.add_argument("--record", choices=RECORD_CHOICES, default="none",
                    help="keep an MP4 of these episodes beside their .npz (episodes/ep_NNNNNN.mp4): front camera "
                         "and chase view with the route, command, speed and perturbation drawn on (extra `video`; "
@@ -134,11 +139,14 @@ def config_from_args(args: argparse.Namespace) -> CollectConfig:
     from vtg_gym.vehicles.spec import VEHICLES
     from vtg_gym.weather.presets import WEATHERS
 
-    lo, hi = args.route_length
-    if not 0 < lo <= hi:
-        raise ValueError(f"--route-length: need 0 < MIN <= MAX, got {lo} {hi}")
-    if args.noise_period <= 1.0:
-        raise ValueError(f"--noise-period must exceed the longest perturbation (1.0 s), got {args.noise_period}")
+    lo, hi = check_route_length(*args.route_length)
+    check_noise_period(args.noise_period)
+    if args.minari_id is None and (args.minari_dir is not None or args.minari_overwrite):
+        raise ValueError("--minari-dir and --minari-overwrite have no effect without --minari-id")
+    dagger = args.agent != args.labeller
+    if not dagger and (args.takeover_offset or args.takeover_hold is not None):
+        raise ValueError(f"--takeover-offset and --takeover-hold are DAgger options: they need --agent to be "
+                         f"another agent than the labeller ({args.labeller!r} drives itself here)")
     traffic = split_names(args.traffic)
     kinds = available_traffic()
     return CollectConfig(
@@ -149,7 +157,7 @@ def config_from_args(args: argparse.Namespace) -> CollectConfig:
         episodes_per_weather=args.episodes_per_weather, noise=args.noise, noise_period_s=args.noise_period,
         resolution=tuple(args.resolution), route_length_m=(float(lo), float(hi)), seed=args.seed, agent=args.agent,
         agent_kwargs=dict(args.agent_kwargs), labeller=args.labeller, takeover_offset_m=args.takeover_offset,
-        takeover_s=args.takeover_hold, semantic=args.semantic)
+        takeover_s=DEFAULT_TAKEOVER_HOLD_S if args.takeover_hold is None else args.takeover_hold, semantic=args.semantic)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -158,8 +166,11 @@ def main(argv: list[str] | None = None) -> int:
         cfg = config_from_args(args)
         from vtg_gym.agent import agent_spec
 
-        agent_spec(cfg.agent)
-        agent_spec(cfg.labeller)
+        for flag, name in (("--agent", cfg.agent), ("--labeller", cfg.labeller)):
+            try:
+                agent_spec(name)
+            except ValueError as e:
+                raise ValueError(f"{flag}: {e}") from e
         if cfg.dagger or cfg.agent_kwargs:  # fail here, before anything is written, on options it rejects
             from vtg_gym.agent import make_agent
 

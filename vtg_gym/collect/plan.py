@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from vtg_gym.strict import finite
 from vtg_gym.wrappers.add_noise import NoiseConfig
 
 
@@ -86,9 +87,8 @@ class CollectConfig:
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "noise_config", NoiseConfig(period_s=self.noise_period_s, enabled=self.noise))
-        if self.takeover_offset_m < 0 or self.takeover_s < 0:
-            raise ValueError(f"takeover_offset_m and takeover_s must be >= 0, got {self.takeover_offset_m}, "
-                             f"{self.takeover_s}")
+        finite(self.takeover_offset_m, "takeover_offset_m (--takeover-offset)", at_least=0.0)
+        finite(self.takeover_s, "takeover_s (--takeover-hold)", at_least=0.0)
 
     @property
     def dagger(self) -> bool:

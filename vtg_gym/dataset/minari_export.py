@@ -54,6 +54,7 @@ from gymnasium import spaces
 
 from vtg_gym.dataset.store import Dataset, DatasetError, Episode, load
 from vtg_gym.outcome import Outcome
+from vtg_gym.strict import positive_int
 
 INFO_FIELDS = ("expert_action", "noise", "collision", "lane_offset", "heading_error", "route_completion", "time")
 
@@ -132,13 +133,25 @@ def _datasets_dir(path: str | os.PathLike | None):
             os.environ["MINARI_DATASETS_PATH"] = old
 
 
+def check_id_form(dataset_id: str) -> None:
+    """Raise ValueError unless ``dataset_id`` has Minari's form ``(namespace/)name-vN``, version included
+    (minari itself fails on a missing version with a TypeError, after writing the dataset's folder)."""
+    from minari.dataset.minari_dataset import DATASET_ID_RE
+
+    match = DATASET_ID_RE.fullmatch(dataset_id)
+    if match is None or match.group("version") is None:
+        raise ValueError(f"Minari dataset id {dataset_id!r} is not of the form (namespace/)name-vN, "
+                         "e.g. vtg/driving-v0 (letters, digits, '-' and '_'; the version is required)")
+
+
 def check_dataset_id(dataset_id: str, datasets_dir: str | os.PathLike | None = None, overwrite: bool = False) -> None:
     """Raise ValueError (ImportError without minari) now if ``export_to_minari`` would refuse
-    ``dataset_id`` later: an id that already exists, unless ``overwrite``."""
+    ``dataset_id`` later: an id not of Minari's form, or one that already exists, unless ``overwrite``."""
     try:
         import minari
     except ImportError as e:
         raise ImportError("Minari export needs the 'minari' extra: pip install 'vtg_gym[minari]'") from e
+    check_id_form(dataset_id)
     with _datasets_dir(datasets_dir):
         if dataset_id in minari.list_local_datasets() and not overwrite:
             raise ValueError(f"Minari dataset {dataset_id!r} already exists; pass --minari-overwrite (collect) or "
@@ -236,6 +249,8 @@ def export_to_minari(data: str | os.PathLike | Dataset, dataset_id: str, dataset
         raise ImportError("Minari export needs the 'minari' extra: pip install 'vtg_gym[minari]'") from e
     from vtg_gym.dataset.store import read_attrs
 
+    check_id_form(dataset_id)
+
     ds = data if isinstance(data, Dataset) else load(data)
     if len(ds) == 0:
         raise ValueError(f"{ds.root} holds no episodes to export")
@@ -301,7 +316,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="Minari dataset id, e.g. vtg/driving-noise-v0 ((namespace/)name-vN)")
     p.add_argument("--datasets-dir", default=None, metavar="DIR",
                    help="Minari datasets directory; None: $MINARI_DATASETS_PATH or ~/.minari/datasets")
-    p.add_argument("--chunk-episodes", type=int, default=8, metavar="N", help="episodes held in memory at once")
+    p.add_argument("--chunk-episodes", type=positive_int, default=8, metavar="N",
+                   help="episodes held in memory at once")
     p.add_argument("--overwrite", action="store_true", help="replace an existing dataset with this id")
     p.add_argument("--where", nargs="+", default=None, metavar="KEY=VALUE",
                    help="export only the episodes with these attributes (town, vehicle, traffic, weather); "

@@ -7,8 +7,10 @@ import dataclasses
 from dataclasses import dataclass, field
 from typing import Any
 
+import numpy as np
+
 from vtg_gym.sensors.camera import CameraConfig
-from vtg_gym.strict import check_keys, choice
+from vtg_gym.strict import check_keys, choice, field_names, finite
 from vtg_gym.town.spec import available_towns
 from vtg_gym.traffic.base import TRAFFIC_KINDS
 from vtg_gym.vehicles.spec import VEHICLES
@@ -109,19 +111,41 @@ class DriveConfig:
                              f"observation={self.observation!r}")
         if not 0.0 <= self.traffic_density <= 1.0:
             raise ValueError(f"traffic_density must be within 0..1, got {self.traffic_density}")
-        for w in self.weathers:
-            choice(w, list(WEATHERS) + ["all"] if isinstance(self.weather, str) else WEATHERS, "weather")
-        if self.control_hz <= 0 or self.physics_hz <= 0:
-            raise ValueError(f"control_hz and physics_hz must be positive, got {self.control_hz} and {self.physics_hz}")
+        self._check_weather()
+        for name, cls in (("camera", CameraConfig), ("reward", RewardConfig)):
+            if not isinstance(getattr(self, name), cls):
+                raise ValueError(f"{name} must be a {cls.__name__} or a dict of its fields {field_names(cls)}, "
+                                 f"got {getattr(self, name)!r}")
+        for f in dataclasses.fields(RewardConfig):
+            finite(getattr(self.reward, f.name), f"reward.{f.name}")
+        for name in ("control_hz", "physics_hz", "target_speed_kmh", "goal_tolerance_m", "time_limit_speed_kmh"):
+            finite(getattr(self, name), name, above=0.0)
+        for name in ("time_limit_extra_s", "command_distance_m", "off_route_m"):
+            finite(getattr(self, name), name, at_least=0.0)
         ratio = self.physics_hz / self.control_hz
         if abs(ratio - round(ratio)) > 1e-9 or ratio < 1:
             raise ValueError(f"physics_hz ({self.physics_hz}) must be a positive multiple of control_hz ({self.control_hz})")
-        lo, hi = self.route_length_m
-        if not 0 < lo <= hi:
-            raise ValueError(f"route_length_m must satisfy 0 < min <= max, got {self.route_length_m}")
-        for name in ("target_speed_kmh", "goal_tolerance_m", "time_limit_speed_kmh"):
-            if getattr(self, name) <= 0:
-                raise ValueError(f"{name} must be positive, got {getattr(self, name)}")
+        if not (isinstance(self.route_length_m, tuple) and len(self.route_length_m) == 2):
+            raise ValueError(f"route_length_m must be (min, max) [m], got {self.route_length_m!r}")
+        lo, hi = (finite(v, "route_length_m") for v in self.route_length_m)
+        if not self.goal_tolerance_m < lo <= hi:
+            raise ValueError(f"route_length_m must satisfy goal_tolerance_m ({self.goal_tolerance_m}) < min <= max, "
+                             f"got {self.route_length_m}")
+        if isinstance(self.scenery_seed, bool) or not isinstance(self.scenery_seed, (int, np.integer)) \
+                or self.scenery_seed < 0:
+            raise ValueError(f"scenery_seed must be an integer >= 0, got {self.scenery_seed!r}")
+
+    def _check_weather(self) -> None:
+        """``weather``: one name (or ``"all"``), or a non-empty tuple of names to sample from."""
+        w = self.weather
+        if isinstance(w, str):
+            choice(w, list(WEATHERS) + ["all"], "weather")
+            return
+        if not isinstance(w, tuple) or not w or not all(isinstance(x, str) for x in w):
+            raise ValueError(f"weather must be a name or a non-empty tuple of names from {list(WEATHERS)} "
+                             f"(or 'all'), got {w!r}")
+        for x in w:
+            choice(x, WEATHERS, "weather")
 
     @property
     def weathers(self) -> tuple[str, ...]:

@@ -33,6 +33,9 @@ class RecordConfig:
             raise ValueError(f"unknown --record {self.mode!r}; valid choices are {list(RECORD_CHOICES)}")
         if self.max_videos < 0:
             raise ValueError(f"--record-max must be >= 0, got {self.max_videos}")
+        if self.max_videos and self.mode == "none":
+            raise ValueError(f"--record-max {self.max_videos} has no effect without --record "
+                             f"(one of {[m for m in RECORD_CHOICES if m != 'none']})")
 
     @property
     def enabled(self) -> bool:

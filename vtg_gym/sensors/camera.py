@@ -29,12 +29,16 @@ class CameraConfig:
     far_m: float = 150.0
 
     def __post_init__(self) -> None:
+        for name in ("height", "width"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+                raise ValueError(f"camera {name} must be a whole number of pixels, got {value!r}")
         if not (8 <= self.height <= 1024 and 8 <= self.width <= 1024):
             raise ValueError(f"camera resolution must be within 8..1024 pixels per side, got {self.height}x{self.width}")
         if not 10.0 <= self.fov_deg <= 150.0:
             raise ValueError(f"camera fov_deg must be within 10..150 degrees, got {self.fov_deg}")
-        if not 0 < self.near_m < self.far_m:
-            raise ValueError(f"camera clipping needs 0 < near_m < far_m, got {self.near_m}, {self.far_m}")
+        if not 0 < self.near_m < self.far_m < math.inf:
+            raise ValueError(f"camera clipping needs 0 < near_m < far_m (finite), got {self.near_m}, {self.far_m}")
 
     @property
     def vertical_fov_deg(self) -> float:

@@ -30,7 +30,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from vtg_gym.strict import choice, config_or_options
+from vtg_gym.strict import choice, config_or_options, finite
 
 NOISE_STREAM = 0x401_5E  # mixes the reset seed into a stream of its own
 SHAPES = ("triangle", "box")
@@ -59,6 +59,10 @@ class NoiseConfig:
 
     def __post_init__(self) -> None:
         choice(self.shape, SHAPES, "noise shape")
+        for name in ("period_s", "min_duration_s", "max_duration_s", "min_magnitude", "max_magnitude"):
+            finite(getattr(self, name), f"NoiseConfig.{name}", at_least=0.0)
+        if self.first_onset_s is not None:
+            finite(self.first_onset_s, "NoiseConfig.first_onset_s", at_least=0.0)
         if self.period_s <= 0:
             raise ValueError(f"NoiseConfig.period_s must be positive, got {self.period_s}")
         if not 0 < self.min_duration_s <= self.max_duration_s:
