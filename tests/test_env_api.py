@@ -214,3 +214,23 @@ def test_config_or_options_not_both_for_the_env_the_expert_and_add_noise():
         AddNoise(env, NoiseConfig(), period_s=5.0)
     assert AddNoise(env, period_s=4.0).config.period_s == 4.0
     env.close()
+
+
+def test_a_copy_is_refused_and_a_closed_env_says_so():
+    """A copy or a pickle of the env would share its PyBullet world (both driving one car): refused, naming
+    the way to a second env; a closed env says it is closed rather than failing on a missing world."""
+    import copy
+    import pickle
+
+    env = gym.make("vtg_gym/Drive-v0", observation="state")
+    env.reset(seed=0)
+    for make_copy in (copy.deepcopy, pickle.dumps):
+        with pytest.raises(TypeError, match=r"cannot be copied or pickled.*gym\.make\(env\.spec\)"):
+            make_copy(env)
+    again = gym.make(env.spec)  # the way it names: the same episode in a world of its own
+    np.testing.assert_array_equal(again.reset(seed=0)[0], env.reset(seed=0)[0])
+    again.close()
+    env.close()
+    for call in (lambda: env.reset(seed=0), lambda: env.unwrapped.step(np.zeros(3, np.float32))):
+        with pytest.raises(RuntimeError, match="this env is closed"):
+            call()

@@ -89,3 +89,27 @@ def test_an_sb3_model_of_steer_accel_drives_the_pedal_env(tmp_path):
     np.testing.assert_allclose(action, to_pedals(expected), rtol=1e-6)
     assert action.shape == (3,)
     env.close()
+
+
+def test_the_wrapped_env_is_rebuilt_from_its_spec():
+    """gymnasium records SteerAccel (and AddNoise, with its options as plain values) in the spec, so
+    ``gym.make(env.spec)`` rebuilds the whole stack, and the spec writes as JSON."""
+    import json
+
+    from vtg_gym.wrappers import AddNoise
+
+    env = SteerAccel(AddNoise(gym.make("vtg_gym/Drive-v0", observation="state"), period_s=1.5, seed=4))
+    names = [w.name for w in env.spec.additional_wrappers]
+    assert names[-2:] == ["AddNoise", "SteerAccel"]
+    assert json.loads(env.spec.to_json())["additional_wrappers"][-2]["kwargs"]["period_s"] == 1.5
+    rebuilt = gym.make(env.spec)
+    assert isinstance(rebuilt, SteerAccel) and isinstance(rebuilt.env, AddNoise)
+
+    def noise(e):
+        e.reset(seed=3)
+        return [e.step(np.array([0.0, 0.5], np.float32))[4]["noise_steer"] for _ in range(40)]
+
+    first, second = noise(env), noise(rebuilt)
+    assert max(abs(x) for x in first) > 0.1 and first == second
+    env.close()
+    rebuilt.close()

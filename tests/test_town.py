@@ -4,6 +4,7 @@ import networkx as nx
 import numpy as np
 import pytest
 
+from vtg_gym.envs.drive_env import DriveEnv
 from vtg_gym.routing.command import Command
 from vtg_gym.routing.planner import LanePoint, RoutePlanner
 from vtg_gym.town import available_towns, load_town
@@ -107,3 +108,23 @@ def test_route_length_bounds_are_respected_and_checked():
         assert 200 <= planner.random_route(rng, 200, 300).length <= 300
     with pytest.raises(ValueError, match="0 < min <= max"):
         planner.random_route(rng, 300, 200)
+
+
+def test_a_short_range_that_random_pairs_miss_is_walked():
+    """50-70 m: for the env's seed 5, 500 random start-goal pairs find no route of that length; the
+    planner then drives on from a random start along the lane graph."""
+    town = load_town("Town01")
+    planner = RoutePlanner(town.graph)
+    assert planner.walked_route(np.random.default_rng(0), 50, 70, 20, max_tries=0) is None
+    for seed in range(6):
+        rng = np.random.default_rng(seed)
+        route = planner.walked_route(rng, 50, 70, 20)
+        assert 50 <= route.length <= 70 and np.linalg.norm(route.goal - route.xy[0]) >= 20
+        for a, b in zip(route.lane_path, route.lane_path[1:]):
+            assert b in town.graph.successors(a)
+        assert town.graph.lanes[route.lane_path[-1]].kind == "road"
+    # the env's reset of seed 5 (once a ValueError) now drives a walked route
+    env = DriveEnv(observation="state", route_length_m=(50.0, 70.0))
+    env.reset(seed=5)
+    assert 50 <= env.route.length <= 70
+    env.close()

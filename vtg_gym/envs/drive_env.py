@@ -154,6 +154,7 @@ class DriveEnv(gym.Env):
         weather = options.pop("weather", None)
         if options:
             raise ValueError(f"unknown reset option(s) {sorted(options)}; valid options are ['weather']")
+        self._require_open()
         cfg = self.config
         rng = self.np_random
         self.route = self.planner.random_route(rng, *cfg.route_length_m)
@@ -177,6 +178,7 @@ class DriveEnv(gym.Env):
         return obs, info
 
     def step(self, action):
+        self._require_open()
         if self.route is None:
             raise RuntimeError("call reset() before step()")
         act, clipped = self._check_action(action)
@@ -332,3 +334,17 @@ class DriveEnv(gym.Env):
         if getattr(self, "world", None) is not None:
             self.world.close()
             self.world = None
+
+    def _require_open(self) -> None:
+        if self.world is None:
+            raise RuntimeError("this env is closed; make a new one: gym.make(env.spec)")
+
+    # -- copies ----------------------------------------------------------------------------------
+    def _refuse_copy(self, *_: Any) -> None:
+        raise TypeError("a vtg_gym DriveEnv cannot be copied or pickled: it owns a PyBullet world, which a copy "
+                        "would share (both would drive one car). Make another env, gym.make(env.spec), and reset "
+                        "it with the same seed to drive the same episode")
+
+    __deepcopy__ = _refuse_copy
+    __copy__ = _refuse_copy
+    __reduce_ex__ = _refuse_copy

@@ -24,6 +24,7 @@ far this episode). The env's own ``action_applied`` is the clipped action that r
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from typing import Any
 
@@ -102,7 +103,7 @@ class NoiseEvent:
         return self.peak * (1.0 - abs(2.0 * (j + 0.5) / self.steps - 1.0))
 
 
-class AddNoise(gym.Wrapper):
+class AddNoise(gym.Wrapper, gym.utils.RecordConstructorArgs):
     """Add periodic steering perturbations to a vtg_gym driving env (see the module docstring).
 
     ``AddNoise(env, NoiseConfig(period_s=5.0))`` or ``AddNoise(env, period_s=5.0)``.
@@ -111,6 +112,8 @@ class AddNoise(gym.Wrapper):
     def __init__(self, env: gym.Env, config: NoiseConfig | None = None, *, seed: int | None = None, **options: Any):
         super().__init__(env)
         self.config = config_or_options(NoiseConfig, config, options, "AddNoise")
+        # The options as plain values, so gymnasium can recreate the wrapped env from its spec (and write it as JSON).
+        gym.utils.RecordConstructorArgs.__init__(self, seed=seed, **dataclasses.asdict(self.config))
         self._rng = np.random.default_rng(np.random.SeedSequence([NOISE_STREAM] + ([seed] if seed is not None else [])))
         self._dt = float(getattr(env.unwrapped, "config").dt) if hasattr(env.unwrapped, "config") else 1.0 / 15.0
         self._step = 0

@@ -56,10 +56,11 @@ def from_pedals(action) -> np.ndarray:
     return np.stack([a[..., 0], accel], axis=-1).astype(np.float32)
 
 
-class SteerAccel(gym.ActionWrapper):
+class SteerAccel(gym.ActionWrapper, gym.utils.RecordConstructorArgs):
     """The wrapped env with :data:`ACCEL_SPACE` actions (see the module docstring)."""
 
     def __init__(self, env: gym.Env):
+        gym.utils.RecordConstructorArgs.__init__(self)  # so gymnasium can recreate the wrapped env from its spec
         super().__init__(env)
         inner = env.action_space
         if not (isinstance(inner, spaces.Box) and inner.shape == (3,)):
