@@ -44,6 +44,9 @@ def test_roundtrip_with_final_observation(tmp_path):
 def test_clear_errors(tmp_path):
     with pytest.raises(DatasetError, match="does not exist"):
         load(tmp_path / "nope")
+    (tmp_path / "a_file").write_text("")
+    with pytest.raises(DatasetError, match="it is a file, not a dataset directory"):
+        load(tmp_path / "a_file")
     (tmp_path / "x").mkdir()
     with pytest.raises(DatasetError, match="dataset.json"):
         load(tmp_path / "x")

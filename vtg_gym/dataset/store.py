@@ -142,7 +142,8 @@ class Dataset:
         self.root = Path(root)
         meta_path = self.root / META_FILE
         if not self.root.is_dir():
-            raise DatasetError(f"no dataset at {self.root}: the directory does not exist")
+            why = "it is a file, not a dataset directory" if self.root.exists() else "the directory does not exist"
+            raise DatasetError(f"no dataset at {self.root}: {why}")
         if not meta_path.is_file():
             raise DatasetError(f"{self.root} is not a vtg_gym dataset: {meta_path} is missing")
         try:
