@@ -27,7 +27,7 @@ from experiments.compare_runs import compare, episode_rows
 from experiments.compare_runs import render as render_comparison
 from experiments.kept_rows import kept_rows, table_order
 from experiments.paths import portable
-from vtg_gym.agent import agent_arguments, agent_spec, make_agent
+from vtg_gym.agent import agent_arguments, agent_spec, check_buildable
 from vtg_gym.benchmark.metrics import format_table
 from vtg_gym.benchmark.runner import BenchmarkConfig, BenchmarkError, run_benchmark
 from vtg_gym.benchmark.paper import COLUMNS, PAPER_TABLE4, column_title, grid_markdown
@@ -120,17 +120,6 @@ def parse_checkpoints(items: list[str], agents: list[str]) -> dict[str, str]:
     return out
 
 
-def check_agent_options(agent: str, kwargs: dict) -> None:
-    """Build ``agent`` once with ``kwargs`` (a checkpoint), as its benchmark would; a ValueError saying why not."""
-    try:
-        agent_spec(agent)
-        built = make_agent(agent, **kwargs)
-    except Exception as e:  # noqa: BLE001 - any failure to build the agent is the user's options
-        raise ValueError(f"cannot make agent {agent!r}{f' with {kwargs}' if kwargs else ''}: {e}") from e
-    if hasattr(built, "close"):
-        built.close()
-
-
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="python -m experiments.table4", description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -154,7 +143,8 @@ def main(argv: list[str] | None = None) -> int:
         if out.exists() and not out.is_dir():
             raise ValueError(f"--out {out} is a file, not a directory")
         for agent in args.agents:  # every row's agent, before the first row's grid runs
-            check_agent_options(agent, {"checkpoint": checkpoints[agent]} if agent in checkpoints else {})
+            agent_spec(agent)
+            check_buildable(agent, {"checkpoint": checkpoints[agent]} if agent in checkpoints else {})
         kept = kept_rows(out, "table4.md", args.agents, args.episodes_per_task) if args.keep else []
     except ValueError as e:
         print(f"error: {e}", file=sys.stderr)

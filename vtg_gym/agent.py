@@ -39,6 +39,7 @@ module-level callable.
 from __future__ import annotations
 
 import importlib
+import json
 import inspect
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -232,6 +233,19 @@ def make_agent(name: str, **kwargs: Any) -> Agent:
     agent = resolve_factory(name)(**kwargs)
     check_agent(agent, name)
     return agent
+
+
+def check_buildable(name: str, kwargs: dict[str, Any] | None = None) -> None:
+    """Build agent ``name`` once with ``kwargs`` and close it again: a ValueError saying why it cannot be
+    built (an unknown option, a missing checkpoint), so that a run fails before it writes anything."""
+    kwargs = dict(kwargs or {})
+    try:
+        agent = make_agent(name, **kwargs)
+    except Exception as e:  # noqa: BLE001 - any failure to build the agent is the user's options
+        raise ValueError(f"cannot make agent {name!r} with --agent-kwargs {json.dumps(kwargs)}: "
+                         f"{type(e).__name__}: {e}") from e
+    if hasattr(agent, "close"):
+        agent.close()
 
 
 def check_agent(agent: Any, name: str = "agent") -> None:

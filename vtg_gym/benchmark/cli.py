@@ -14,8 +14,9 @@ from vtg_gym.benchmark.tasks import TASK_ALIASES, TASKS, parse_tasks
 from vtg_gym.jobs.backend import add_backend_arguments, backend_from_args
 from vtg_gym.jobs.pool import interrupt_on_signals
 from vtg_gym.strict import json_object, positive_int
+from vtg_gym.wrappers.add_noise import NoiseConfig
 
-NOISE_PERIOD_S = 5.0  # the AddNoise benchmark's period (paper section V-A)
+NOISE_PERIOD_S = NoiseConfig.benchmark().period_s  # the AddNoise benchmark's period (paper section V-A)
 
 
 def build_parser() -> argparse.ArgumentParser:

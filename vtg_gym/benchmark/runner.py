@@ -26,7 +26,7 @@ from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
-from vtg_gym.agent import Agent, EpisodeDescription, agent_spec, make_agent, needs_privileged
+from vtg_gym.agent import Agent, EpisodeDescription, agent_spec, check_buildable, make_agent, needs_privileged
 from vtg_gym.benchmark.metrics import aggregate, format_table
 from vtg_gym.jobs.recording import EpisodeRecorder, RecordConfig
 from vtg_gym.benchmark.tasks import TASKS, BenchmarkEpisode, task_episodes
@@ -226,13 +226,9 @@ def run_benchmark(out: str | Path, cfg: BenchmarkConfig, workers: int = 1, progr
     for name in cfg.tasks:
         require_traffic(TASKS[name].traffic)
     try:  # fail here, before anything is written, on options the agent rejects (a typo, a missing checkpoint)
-        agent = make_agent(spec_str, **cfg.agent_kwargs)
-        if hasattr(agent, "close"):
-            agent.close()
-        del agent
-    except Exception as e:  # noqa: BLE001 - any failure to build the agent is the user's options
-        raise BenchmarkError(f"cannot make agent {cfg.agent!r} with --agent-kwargs {json.dumps(cfg.agent_kwargs)}: "
-                             f"{type(e).__name__}: {e}") from e
+        check_buildable(cfg.agent, cfg.agent_kwargs)
+    except ValueError as e:
+        raise BenchmarkError(str(e)) from e
     out.mkdir(parents=True, exist_ok=True)
     meta_path = out / "benchmark.json"
     if meta_path.is_file() and not any(out.glob("episodes/*/ep_*.json")):

@@ -172,13 +172,9 @@ def main(argv: list[str] | None = None) -> int:
             except ValueError as e:
                 raise ValueError(f"{flag}: {e}") from e
         if cfg.dagger or cfg.agent_kwargs:  # fail here, before anything is written, on options it rejects
-            from vtg_gym.agent import make_agent
+            from vtg_gym.agent import check_buildable
 
-            try:
-                make_agent(cfg.agent, **cfg.agent_kwargs)
-            except Exception as e:  # noqa: BLE001 - any failure to build the agent is the user's options
-                raise ValueError(f"cannot make agent {cfg.agent!r} with --agent-kwargs "
-                                 f"{json.dumps(cfg.agent_kwargs)}: {type(e).__name__}: {e}") from e
+            check_buildable(cfg.agent, cfg.agent_kwargs)
         backend = backend_from_args(args)
         record = RecordConfig(args.record, args.record_max)
         if record.enabled:

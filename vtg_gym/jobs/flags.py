@@ -4,8 +4,9 @@ before any worker starts: each raises a ValueError that names the flag."""
 from __future__ import annotations
 
 from vtg_gym.strict import finite
+from vtg_gym.wrappers.add_noise import NoiseConfig
 
-LONGEST_PERTURBATION_S = 1.0  # NoiseConfig's default max_duration_s: a period must leave room for one
+LONGEST_PERTURBATION_S = NoiseConfig.max_duration_s  # a period must leave room for the longest perturbation
 
 
 def check_noise_period(period_s: float) -> float:
