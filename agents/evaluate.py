@@ -20,6 +20,7 @@ from typing import Literal
 import numpy as np
 import torch
 
+from vtg_gym.atomic import atomic_open
 from agents.data.batching import build_trajectory_batch, make_clips, pack_batches
 from agents.data.offline import OfflineData
 from agents.metrics import (command_names, constant_velocity, csv_table, markdown_table, per_sample_metrics,
@@ -54,9 +55,8 @@ class Predictions:
         arrays["weather"] = self.weather.astype(str)
         if self.part is not None:
             arrays["part"] = self.part.astype(str)
-        tmp = Path(path).with_name(Path(path).name + ".tmp.npz")
-        np.savez_compressed(tmp, model=np.array(self.model), point_dt=np.array(self.point_dt), **arrays)
-        os.replace(tmp, path)
+        with atomic_open(path, "wb") as f:
+            np.savez_compressed(f, model=np.array(self.model), point_dt=np.array(self.point_dt), **arrays)
 
     @classmethod
     def load(cls, path: str | os.PathLike) -> Predictions:

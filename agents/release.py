@@ -16,8 +16,6 @@ import os
 import sys
 from pathlib import Path
 
-import torch
-
 from agents.train.checkpoint import CheckpointError, FORMAT, VERSION, atomic_save, read_checkpoint, state_digest
 
 #: The released checkpoints, relative to this package: the default of ``--agent vtgnet`` / ``cilrs``.

@@ -30,7 +30,7 @@ import pybullet_data  # noqa: E402
 
 import vtg_gym  # noqa: E402,F401
 from vtg_gym.envs.config import DriveConfig  # noqa: E402
-from vtg_gym.traffic.base import TRAFFIC_KINDS  # noqa: E402
+from vtg_gym.traffic.kinds import TRAFFIC_KINDS  # noqa: E402
 from vtg_gym.weather.presets import WEATHERS  # noqa: E402
 
 

@@ -45,7 +45,7 @@ def single_env_steps_per_s(steps: int, **options) -> float:
 
 def _factory(options: dict, seed: int):
     def make():
-        import vtg_gym  # noqa: F401  (a fresh worker process registers the ids)
+        import vtg_gym  # noqa: F401,F811  (a fresh worker process registers the ids)
 
         env = gym.make("vtg_gym/Drive-v0", **options)
         env.reset(seed=seed)

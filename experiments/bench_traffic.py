@@ -28,7 +28,6 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 import math  # noqa: E402
 
 import gymnasium as gym  # noqa: E402
-import numpy as np  # noqa: E402
 
 import vtg_gym  # noqa: E402,F401
 from vtg_gym.traffic.pedestrians import Mode  # noqa: E402

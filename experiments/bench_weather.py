@@ -25,7 +25,7 @@ import numpy as np  # noqa: E402
 
 import vtg_gym  # noqa: E402,F401
 from vtg_gym.sensors.camera import mount_pose  # noqa: E402
-from vtg_gym.traffic.base import TRAFFIC_KINDS  # noqa: E402
+from vtg_gym.traffic.kinds import TRAFFIC_KINDS  # noqa: E402
 from vtg_gym.weather.effects import WeatherRenderer  # noqa: E402
 from vtg_gym.weather.presets import WEATHERS  # noqa: E402
 

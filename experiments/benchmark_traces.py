@@ -7,8 +7,9 @@ last part) or ``NAME=DIR``.
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
+
+from vtg_gym.benchmark.runner import read_episodes
 
 #: The outcomes that count as failures (everything but ``success``).
 FAILURES = ("collision", "off_route", "timeout")
@@ -28,10 +29,9 @@ def load_episodes(run: Path, task: str = "", needs: tuple[str, ...] = ()) -> lis
 
     Raises ``ValueError`` naming the problem: not a benchmark directory, no such task, or episodes
     recorded by a version of the benchmark that did not trace one of ``needs``."""
-    files = sorted(Path(run).glob("episodes/*/ep_*.json"))
-    if not files:
+    eps = read_episodes(run)
+    if not eps:
         raise ValueError(f"{run} holds no episodes/<task>/ep_*.json: not a benchmark directory")
-    eps = [json.loads(f.read_text()) for f in files]
     eps = [ep for ep in eps if task in ep["task"]]
     if not eps:
         raise ValueError(f"{run} has no episode of a task containing {task!r}")
@@ -47,6 +47,3 @@ def is_failure(ep: dict) -> bool:
     return not ep["success"] and ep["outcome"] in FAILURES
 
 
-def failure_class(ep: dict) -> str:
-    """The collision class (``static``, ``vehicle``, ...) of a collision, else the outcome."""
-    return ep["collision"] if ep["outcome"] == "collision" else ep["outcome"]

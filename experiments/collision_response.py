@@ -15,13 +15,13 @@ collisions whose plan asked for less than half the current speed, or whose track
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from experiments.result_files import report_main
+from vtg_gym.benchmark.runner import read_episodes
 
 
 @dataclass
@@ -68,11 +68,10 @@ def episode_response(ep: dict, window_s: float, brake_min: float) -> dict:
 
 def summarise(run: Path, window_s: float, brake_min: float) -> dict[str, dict]:
     """Per collision class: the count and the medians / shares over its episodes."""
-    files = sorted(run.glob("episodes/*/ep_*.json"))
-    if not files:
+    episodes = read_episodes(run)
+    if not episodes:
         raise ValueError(f"{run} holds no episodes/<task>/ep_*.json: not a benchmark directory")
-    rows = [episode_response(ep, window_s, brake_min) for ep in (json.loads(f.read_text()) for f in files)
-            if ep["outcome"] == "collision"]
+    rows = [episode_response(ep, window_s, brake_min) for ep in episodes if ep["outcome"] == "collision"]
     out = {}
     for cls in sorted({r["class"] for r in rows}):
         rs = [r for r in rows if r["class"] == cls]

@@ -31,8 +31,9 @@ from pathlib import Path
 
 import numpy as np
 
-from experiments.benchmark_traces import failure_class, is_failure, load_episodes, named_runs
+from experiments.benchmark_traces import is_failure, load_episodes, named_runs
 from experiments.result_files import report_main
+from vtg_gym.outcome import failure_class
 from vtg_gym.routing.route_parts import AFTER_TURN_S, PARTS, step_parts
 
 

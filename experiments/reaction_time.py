@@ -36,6 +36,7 @@ from pathlib import Path
 import numpy as np
 
 from experiments.result_files import write_results
+from vtg_gym.benchmark.runner import read_episodes
 
 CLASSES = ("pedestrian", "vehicle")
 
@@ -75,10 +76,7 @@ def collision_episodes(run: Path, classes: tuple[str, ...], limit: int = 0, task
     """The run's episode results that ended in a collision of ``classes``, in task and index order; only
     the tasks whose name contains ``task``."""
     found: dict[str, list[dict]] = {c: [] for c in classes}
-    for f in sorted((run / "episodes").glob("*/ep_*.json")):
-        if task not in f.parent.name:
-            continue
-        ep = json.loads(f.read_text())
+    for ep in read_episodes(run, task):
         if ep.get("outcome") == "collision" and ep.get("collision") in found:
             found[ep["collision"]].append(ep)
     return [ep for c in classes for ep in (found[c][:limit] if limit else found[c])]

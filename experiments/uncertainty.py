@@ -38,6 +38,7 @@ import numpy as np
 from agents.data.splits import EVAL_SPLITS
 from experiments.compare_runs import check_same_episode
 from experiments.paths import portable
+from vtg_gym.benchmark.runner import read_episodes
 from vtg_gym.outcome import CRASHES, Outcome
 
 FAILURES = CRASHES  # the failures the safe-stop can prevent (not timeouts)
@@ -67,10 +68,10 @@ def validation_sigma(checkpoint: str, data: list[str], split: str = "val") -> np
 def load_episodes(run: str) -> dict[str, dict]:
     """Episode documents (with traces) of a benchmark run, by task/index key."""
     eps = {}
-    for path in sorted(Path(run).glob("episodes/*/ep_*.json")):
-        doc = json.loads(path.read_text())
+    for doc in read_episodes(run):
         if "trace" not in doc or "sigma_m" not in doc["trace"]:
-            raise ValueError(f"{path} has no sigma trace: rerun the benchmark with this version of vtg_gym")
+            raise ValueError(f"{run}: episode {doc['task']}/{doc['index']} has no sigma trace: rerun the benchmark "
+                             f"with this version of vtg_gym")
         eps[f"{doc['task']}/{doc['index']:04d}"] = doc
     if not eps:
         raise ValueError(f"{run} holds no benchmark episodes")

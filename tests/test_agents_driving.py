@@ -117,3 +117,18 @@ def test_current_frame_only_plans_from_the_latest_frame_alone():
             plans[only, name] = out.trajectory
     assert torch.equal(plans[True, "still"], plans[True, "noise"])
     assert (plans[False, "still"] - plans[False, "noise"]).abs().max() > 1e-4
+
+
+def test_a_frame_model_refuses_the_history_options_it_cannot_apply():
+    """straight_history, current_frame_only and fused change a window's history or forward; a
+    single-frame model has none, so asking for them is an error, not an ablation silently not run."""
+    from agents.driving.planner import FramePlannerDriver, planner_for
+    from agents.registry import get
+
+    model = get("frame_planner").make()
+    assert isinstance(planner_for(model, "frame"), FramePlannerDriver)
+    for option in ("straight_history", "current_frame_only", "fused"):
+        with pytest.raises(ValueError, match=f"{option} apply to windowed models"):
+            planner_for(model, "frame", **{option: True})
+    with pytest.raises(ValueError, match="is not a trajectory model"):
+        planner_for(model, "control")

@@ -9,7 +9,6 @@ import torch
 from agents.data.offline import OfflineData
 from agents.data.synthetic import SyntheticConfig, write_fixture
 from agents.frame_planner import FramePlanner
-from agents.nn.frame_encoder import FrameEncoder
 from agents.train.checkpoint import load_model
 from agents.train.config import TrainConfig
 from agents.train.loop import run_training

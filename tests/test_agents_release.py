@@ -1,6 +1,5 @@
 """Released checkpoints: half-precision weights that load weights-only and drive as the original."""
 
-import numpy as np
 import pytest
 import torch
 

@@ -8,7 +8,7 @@ ROOT = Path(__file__).resolve().parents[1]
 #: vtg_gym's top-level modules and packages by layer (README "Architecture"); shared helpers are layer 1.
 LAYERS = {
     1: ["town", "routing", "vehicles", "sensors", "render", "weather", "traffic", "world", "geometry", "assets_path",
-        "strict", "progress", "cli_main", "collision", "outcome", "bullet"],
+        "strict", "atomic", "progress", "cli_main", "collision", "outcome", "bullet"],
     2: ["envs", "wrappers"],
     3: ["expert", "agent", "sb3_agent"],
     4: ["jobs", "collect", "benchmark", "dataset"],

@@ -76,3 +76,23 @@ def test_temporaries_are_invisible_and_removable(tmp_path):
     tmp.write_bytes(b"half an episode")
     assert load(tmp_path).episode_ids == [0]
     assert remove_stale_temporaries(tmp_path) == 1 and not tmp.exists()
+
+
+def test_atomic_open_replaces_a_file_whole_or_not_at_all(tmp_path):
+    """Every file the suite writes for resuming (episodes, results, checkpoints, caches) goes through
+    atomic_open: an error mid-write leaves the old file and no temporary beside it."""
+    from vtg_gym.atomic import atomic_open
+
+    path = tmp_path / "results.json"
+    path.write_text("old")
+    with pytest.raises(RuntimeError):
+        with atomic_open(path, "w") as f:
+            f.write("half of the new")
+            raise RuntimeError("interrupted")
+    assert path.read_text() == "old" and sorted(p.name for p in tmp_path.iterdir()) == ["results.json"]
+    with atomic_open(path, "w") as f:
+        f.write("new")
+    assert path.read_text() == "new" and sorted(p.name for p in tmp_path.iterdir()) == ["results.json"]
+    with pytest.raises(ValueError, match="mode must start with 'w'"):
+        with atomic_open(path, "a"):
+            pass

@@ -9,7 +9,8 @@ import vtg_gym  # noqa: F401
 from vtg_gym.agent import check_agent, make_agent
 from vtg_gym.expert import ExpertAgent, ExpertConfig
 from vtg_gym.expert.obstacles import obstacle_limit
-from vtg_gym.traffic.base import Obstacle, register_traffic
+from vtg_gym.traffic.base import Obstacle
+from vtg_gym.traffic.kinds import register_traffic
 from vtg_gym.collision import CollisionClass
 from vtg_gym.wrappers import AddNoise
 

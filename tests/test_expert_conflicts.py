@@ -16,8 +16,8 @@ from vtg_gym.expert.conflicts import yield_limit
 from vtg_gym.expert.junctions import route_junctions
 from vtg_gym.expert.obstacles import obstacle_limit, sweep_limit
 from vtg_gym.expert.paths import arrival_times, rollout, route_poses
-from vtg_gym.traffic import obb
-from vtg_gym.traffic.base import Obstacle, register_traffic
+from vtg_gym.traffic.base import Obstacle
+from vtg_gym.traffic.kinds import register_traffic
 from vtg_gym.vehicles.spec import MOTORCYCLE
 from vtg_gym.collision import CollisionClass
 

@@ -128,3 +128,21 @@ def test_the_readme_table_is_the_feature_table():
 
     readme = (Path(__file__).resolve().parents[1] / "README.md").read_text()
     assert feature_table() in readme and f"({STATE_SIZE},), float32)" in readme
+
+
+def test_a_footprint_is_tracked_against_the_route_window():
+    """The geometry the expert's obstacle limit and the crossing features share: a 4 x 2 m car 3 m
+    left of a straight route, crossing it at right angles, then another ahead along it."""
+    from vtg_gym.traffic.corridor import track_against_route
+
+    pts = np.stack([np.arange(0.0, 20.0), np.zeros(20)], 1)
+    yaw = np.zeros(20)
+    tangent = np.stack([np.cos(yaw), np.sin(yaw)], 1)
+    centres = np.array([[5.2, 3.0], [5.2, -1.0], [12.0, 0.5]])
+    yaws = np.array([-np.pi / 2, -np.pi / 2, 0.0])
+    t = track_against_route(pts, yaw, tangent, centres, yaws, 4.0, 2.0)
+    np.testing.assert_array_equal(t.near, [5, 5, 12])
+    np.testing.assert_allclose(t.lateral, [3.0, 1.0, 0.5])
+    np.testing.assert_allclose(t.along, [0.2, 0.2, 0.0], atol=1e-12)
+    np.testing.assert_allclose(t.half_across, [2.0, 2.0, 1.0], atol=1e-12)  # crossing: its length lies across
+    np.testing.assert_allclose(t.half_along, [1.0, 1.0, 2.0], atol=1e-12)

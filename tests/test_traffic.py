@@ -12,7 +12,7 @@ import vtg_gym  # noqa: F401
 from vtg_gym.envs.config import DriveConfig
 from vtg_gym.town import load_town
 from vtg_gym.traffic import obb
-from vtg_gym.traffic.base import TRAFFIC_KINDS
+from vtg_gym.traffic.kinds import TRAFFIC_KINDS, register_traffic
 from vtg_gym.traffic.config import DynamicTrafficConfig
 from vtg_gym.traffic.dynamic import DynamicTraffic, in_wedge, road_km
 from vtg_gym.traffic.junctions import connector_geometry, waiting_overlaps
@@ -52,6 +52,17 @@ def reset_with_room(env, ahead: float, behind: float, seed0: int = 0):
             f.active &= f.plan[:, 0] != lane
             return lane, s, traffic
     raise AssertionError("no seed with room on the ego's lane")
+
+
+def test_a_taken_traffic_name_is_refused_unless_overwritten():
+    with pytest.raises(ValueError, match="'dynamic' is already registered"):
+        register_traffic("dynamic", object)
+    register_traffic("dynamic", DynamicTraffic)  # the same class again is no change
+    assert TRAFFIC_KINDS["dynamic"] is DynamicTraffic
+    with pytest.raises(ValueError, match="non-empty string"):
+        register_traffic("", DynamicTraffic)
+    with pytest.raises(ValueError, match="unknown traffic 'busy'; valid choices are"):
+        DriveConfig(traffic="busy")
 
 
 def test_dynamic_traffic_is_registered_and_density_sets_the_numbers():

@@ -4,7 +4,6 @@ weathers apart (fog flattens the far field, sunsets are warmer and darker than d
 
 from __future__ import annotations
 
-import importlib
 import itertools
 
 import gymnasium as gym
@@ -12,20 +11,11 @@ import numpy as np
 import pytest
 
 import vtg_gym  # noqa: F401
-from vtg_gym.traffic import base as traffic_base
 from vtg_gym.weather.presets import WEATHERS
 from vtg_gym.weather.stats import env_weather_stats
 
 DAYS = ("clear_day", "foggy_day", "rainy_day")
 SUNSETS = ("clear_sunset", "rainy_sunset")
-
-
-def traffic_kind(name: str) -> str:
-    """``name``, a registered traffic kind (``dynamic`` registers itself on import)."""
-    if name not in traffic_base.TRAFFIC_KINDS:
-        importlib.import_module(f"vtg_gym.traffic.{name}")
-    assert name in traffic_base.TRAFFIC_KINDS, sorted(traffic_base.TRAFFIC_KINDS)
-    return name
 
 
 def rollout(env, seed: int, actions: np.ndarray) -> np.ndarray:
@@ -42,7 +32,6 @@ def rollout(env, seed: int, actions: np.ndarray) -> np.ndarray:
 @pytest.mark.parametrize("traffic", ["empty", "dynamic"])
 @pytest.mark.parametrize("weather", list(WEATHERS))
 def test_same_seed_same_actions_bit_identical_under_every_weather(weather, traffic):
-    traffic = traffic_kind(traffic)
     rng = np.random.default_rng(1)
     actions = np.stack([rng.uniform(-0.2, 0.2, 25), rng.uniform(0.3, 0.8, 25), np.zeros(25)], 1).astype(np.float32)
     envs = [gym.make("vtg_gym/Drive-v0", weather=weather, traffic=traffic) for _ in range(2)]

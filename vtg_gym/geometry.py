@@ -3,7 +3,7 @@ radians), and the suite's frames, in one place:
 
 - **world**: x east, y north, yaw counter-clockwise from +x;
 - **odometry** (the env's ``odometry`` observation, the ``state`` vector's "ahead" points): x
-  *forward*, y *left* of a pose;
+  *forward*, y *left* of a pose (``to_odometry_frame``);
 - **trajectory** (the expert's ``expert_plan``, VTGNet's inputs and outputs, the tracker: the
   paper's convention): x *right*, y *forward* of a pose. ``(x_right, y_forward) = (-y_left,
   x_forward)``: ``odometry_to_trajectory``.
@@ -84,6 +84,13 @@ def from_body_frame(points_body: np.ndarray, origin_xy: np.ndarray, yaw: np.ndar
     wx = p[..., 1] * c + p[..., 0] * s
     wy = p[..., 1] * s - p[..., 0] * c
     return np.stack([wx, wy], axis=-1) + np.asarray(origin_xy, dtype=np.float64)
+
+
+def to_odometry_frame(points_xy: np.ndarray, origin_xy: np.ndarray, yaw: np.ndarray | float) -> np.ndarray:
+    """World points [..., 2] -> odometry-frame (x forward, y left) [..., 2] of the pose (origin_xy, yaw)."""
+    d = np.asarray(points_xy, dtype=np.float64) - np.asarray(origin_xy, dtype=np.float64)
+    c, s = np.cos(yaw), np.sin(yaw)
+    return np.stack([c * d[..., 0] + s * d[..., 1], -s * d[..., 0] + c * d[..., 1]], axis=-1)
 
 
 def odometry_to_trajectory(points: np.ndarray) -> np.ndarray:

@@ -25,3 +25,9 @@ class Outcome(str, Enum):
 OUTCOMES: tuple[str, ...] = tuple(o.value for o in Outcome)
 #: The outcomes that are failures of driving (a timeout is a failure too, but not a crash).
 CRASHES: tuple[str, ...] = (Outcome.COLLISION.value, Outcome.OFF_ROUTE.value)
+
+
+def failure_class(episode: dict) -> str:
+    """How a benchmark episode row (``episodes.csv``, ``ep_*.json``) ended, finer than its outcome: the
+    collision class (``static``, ``vehicle``, ``pedestrian``) of a collision, else the outcome."""
+    return episode["collision"] if episode["outcome"] == Outcome.COLLISION else episode["outcome"]

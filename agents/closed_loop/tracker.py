@@ -42,6 +42,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from agents.trajectory.spec import CONTROL_HZ, FUTURE_POINTS, STRIDE
+from vtg_gym.expert.lateral import lookahead_distance
 from vtg_gym.expert.longitudinal import SpeedController
 from vtg_gym.geometry import pure_pursuit
 from vtg_gym.vehicles.spec import CAR, MOTORCYCLE, VehicleSpec
@@ -259,8 +260,7 @@ class TrajectoryTracker:
         s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(pts, axis=0), axis=1))])
         if s[-1] < 0.5:  # the plan is to stand still: leave the wheels where they are (mid-turn too)
             return self._last_steer
-        look = float(np.clip(g.lookahead_min_m + g.lookahead_gain_s * max(speed, 0.0), g.lookahead_min_m,
-                             g.lookahead_max_m))
+        look = lookahead_distance(speed, g.lookahead_min_m, g.lookahead_gain_s, g.lookahead_max_m)
         # The look-ahead is measured from the rear axle; the plan starts at the wheelbase centre, shifted
         # by its origin (a plan that starts behind the vehicle is not driven back along first).
         along = look - spec.wheelbase_m / 2 - origin

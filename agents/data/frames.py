@@ -17,6 +17,8 @@ import numpy as np
 import torch
 import torch.nn.functional as F
 
+from vtg_gym.atomic import atomic_open
+
 
 def parse_size(text: str, what: str = "a size") -> tuple[int, int]:
     """'88x200' -> (88, 200): an image size HxW in pixels; anything else is an error naming the form."""
@@ -64,10 +66,8 @@ def load_cached(path: Path, make: Callable[[], np.ndarray], mmap: bool = False) 
     value = make()
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-        with open(tmp, "wb") as f:
+        with atomic_open(path, "wb") as f:
             np.save(f, value)
-        os.replace(tmp, path)
     except OSError:
         return value  # a read-only dataset: no cache
     return np.load(path, allow_pickle=False, mmap_mode="r") if mmap else value

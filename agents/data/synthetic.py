@@ -1,9 +1,10 @@
 """A synthetic driving fixture in the ``vtg_gym.dataset`` format, for tests and ``--fast`` runs.
 
 Each episode is a car on a random route of straights and 90-degree arcs (left and right), driven by a
-pure-pursuit and speed-tracking expert, with AddNoise steering perturbations (the applied ``action``
-includes them, ``expert_action`` does not), speed changes (slower in turns, stops for an obstacle on
-the road) and the command set about 12 m before each turn until its end. Images are rendered from the
+pure-pursuit and speed-tracking expert, with steering perturbations in AddNoise's manner (its own box
+pulses; the applied ``action`` includes them, ``expert_action`` does not), speed changes (slower in
+turns, stops for an obstacle on the road) and the command set about 12 m before each turn until its
+end. Images are rendered from the
 true camera pose: a ground plane with the road band around the route (edge lines, a dashed centre
 line, cross-stripes that move with speed), the obstacle as a red box, and one of five weathers
 (colours, fog, rain streaks). What lies ahead on the route is what the image shows, so a model can
@@ -73,7 +74,9 @@ class SyntheticConfig:
     pitch_deg: float = -8.0
     """Camera pitch [deg], negative looks down."""
     noise: bool = True
-    """Add AddNoise steering perturbations (every noise_period_s, 0.2-1.0 s each)."""
+    """Add steering perturbations in AddNoise's manner, drawn by the fixture itself (a box of 0.25-0.6
+    for 0.2-1.0 s, every noise_period_s, the first after 1 s to one period): not ``NoiseConfig``'s
+    triangle, so a fixture's noise is not the env's."""
     noise_period_s: float = 6.0
     """Seconds between perturbation starts."""
     stop_probability: float = 0.35

@@ -24,7 +24,7 @@ import torch
 from agents.driving.ensemble import EnsemblePlanner, check_drive
 from agents.driving.fused_vtgnet import can_fuse
 from agents.driving.mc_dropout import McDropoutPlanner
-from agents.driving.planner import planner_for
+from agents.driving.planner import DRIVING_PLANNERS, planner_for
 from agents.registry import get as get_model
 from agents.train.checkpoint import load_model
 
@@ -111,7 +111,7 @@ def load_trajectory_model(checkpoint: str, fused: bool | None) -> tuple[torch.nn
     model, doc = load_model(checkpoint)
     name = doc["model"]["name"]
     task = get_model(name).task
-    if task not in ("trajectory", "frame"):
+    if task not in DRIVING_PLANNERS:
         raise ValueError(f"{checkpoint} holds {name!r}, not a trajectory model (use --agent cilrs)")
     if fused is None:
         fused = can_fuse(model)

@@ -89,15 +89,31 @@ class FramePlannerDriver:
         return TrajectoryOutput(out.trajectory, None, None)
 
 
+def _windowed_planner(model: torch.nn.Module, straight_history: bool, current_frame_only: bool,
+                     fused: bool) -> TrajectoryPlanner:
+    return TrajectoryPlanner(model, straight_history, current_frame_only, fused)
+
+
+def _single_frame_planner(model: torch.nn.Module, straight_history: bool, current_frame_only: bool,
+                          fused: bool) -> FramePlannerDriver:
+    asked = [name for name, on in (("straight_history", straight_history),
+                                   ("current_frame_only", current_frame_only), ("fused", fused)) if on]
+    if asked:
+        raise ValueError(f"{', '.join(asked)} apply to windowed models (VTGNet) only, not to "
+                         f"{type(model).__name__} (a frame model: no history to change)")
+    return FramePlannerDriver(model)
+
+
+#: The driving-time planner of each trajectory model task (``agents.registry.ModelSpec.task``):
+#: windowed ("trajectory": VTGNet, baselines) or single-frame ("frame": the frame planner).
+DRIVING_PLANNERS = {"trajectory": _windowed_planner, "frame": _single_frame_planner}
+
+
 def planner_for(model: torch.nn.Module, task: str, straight_history: bool = False,
                 current_frame_only: bool = False, fused: bool = False) -> TrajectoryPlanner | FramePlannerDriver:
-    """The driving-time planner of a trajectory model, by its registered ``task``
-    (``agents.registry.ModelSpec.task``): windowed ("trajectory": VTGNet, baselines) or single-frame
-    ("frame": no history, so ``straight_history``, ``current_frame_only`` and ``fused`` do not apply)."""
-    if task == "trajectory":
-        return TrajectoryPlanner(model, straight_history, current_frame_only, fused)
-    if task == "frame":
-        if fused:
-            raise ValueError(f"fused applies to VTGNet only, not to {type(model).__name__} (a frame model)")
-        return FramePlannerDriver(model)
-    raise ValueError(f"{type(model).__name__} ({task} model) is not a trajectory model")
+    """The driving-time planner of a trajectory model, by its registered ``task`` (``DRIVING_PLANNERS``).
+    ``straight_history``, ``current_frame_only`` and ``fused`` change a windowed model's history or
+    forward; for a single-frame model they are errors."""
+    if task not in DRIVING_PLANNERS:
+        raise ValueError(f"{type(model).__name__} ({task} model) is not a trajectory model")
+    return DRIVING_PLANNERS[task](model, straight_history, current_frame_only, fused)

@@ -35,12 +35,12 @@ class TaskEnv:
 
         import vtg_gym  # noqa: F401
         from vtg_gym.benchmark.tasks import TASKS
-        from vtg_gym.wrappers.add_noise import AddNoise
+        from vtg_gym.wrappers.add_noise import AddNoise, NoiseConfig
 
         t = TASKS[self.task]
         env = gym.make("vtg_gym/Drive-v0", town=t.town, vehicle=t.vehicle, traffic=t.traffic, weather="all",
                        **self.options)
-        env = AddNoise(env, period_s=5.0, enabled=self.noise, seed=self.seed)
+        env = AddNoise(env, NoiseConfig.benchmark(enabled=self.noise), seed=self.seed)
         if self.action == "accel":
             from vtg_gym.wrappers.steer_accel import SteerAccel
 

@@ -25,6 +25,7 @@ from typing import Any
 import torch
 from torch import nn
 
+from vtg_gym.atomic import atomic_open
 from agents import registry
 from agents.dataclass_cli import as_dict, from_dict
 
@@ -69,12 +70,8 @@ def save_state(path: str | os.PathLike, model_name: str, config: dict[str, Any],
 
 def atomic_save(doc: dict[str, Any], path: Path) -> Path:
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    with open(tmp, "wb") as f:
+    with atomic_open(path, "wb") as f:
         torch.save(doc, f)
-        f.flush()
-        os.fsync(f.fileno())
-    os.replace(tmp, path)
     return path
 
 

@@ -7,6 +7,8 @@ import os
 from pathlib import Path
 from typing import Any
 
+from vtg_gym.atomic import atomic_open
+
 
 class CsvLog:
     def __init__(self, path: str | os.PathLike, fields: list[str]):
@@ -27,12 +29,10 @@ class CsvLog:
     def keep_until(self, key: str, value: float) -> None:
         """Drop rows whose ``key`` exceeds ``value`` (what was logged after the checkpoint resumed from)."""
         kept = [r for r in self.rows() if r.get(key, "") != "" and float(r[key]) <= value]
-        tmp = self.path.with_name(self.path.name + ".tmp")
-        with open(tmp, "w", newline="") as f:
+        with atomic_open(self.path, "w", newline="") as f:
             w = csv.DictWriter(f, self.fields)
             w.writeheader()
             w.writerows(kept)
-        os.replace(tmp, self.path)
 
 
 def _fmt(v: Any) -> Any:

@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import json
 import math
-import os
 import signal
 import threading
 import time
@@ -22,6 +21,7 @@ from typing import Any
 
 import torch
 
+from vtg_gym.atomic import atomic_open
 from agents import registry
 from agents.data.frames import parse_size
 from agents.data.offline import OfflineData
@@ -389,6 +389,5 @@ def _write_run_info(out: Path, cfg: TrainConfig, name: str, model_cfg: Any, mode
     info = {"train": as_dict(cfg), "model": {"name": name, "config": as_dict(model_cfg)},
             "parameters": sum(p.numel() for p in model.parameters()),
             "resolved": {"device": str(device), "fast_cpu_used": fast_cpu}}
-    tmp = out / ".run.json.tmp"
-    tmp.write_text(json.dumps(info, indent=2))
-    os.replace(tmp, out / "run.json")
+    with atomic_open(out / "run.json", "w") as f:
+        f.write(json.dumps(info, indent=2))

@@ -19,18 +19,18 @@ from __future__ import annotations
 
 import csv
 import json
-import os
 import sys
 import time
 from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
+from vtg_gym.atomic import atomic_open
 from vtg_gym.agent import Agent, EpisodeDescription, agent_spec, check_buildable, make_agent, needs_privileged
 from vtg_gym.benchmark.metrics import aggregate, format_table
 from vtg_gym.jobs.recording import EpisodeRecorder, RecordConfig
 from vtg_gym.benchmark.tasks import TASKS, BenchmarkEpisode, task_episodes
-from vtg_gym.jobs.envs import EnvCache, require_traffic
+from vtg_gym.jobs.envs import EnvCache
 from vtg_gym.jobs.backend import LOCAL, Backend
 from vtg_gym.jobs.pool import run_all
 from vtg_gym.progress import progress_bar
@@ -109,18 +109,25 @@ def episode_file(out: Path, ep: BenchmarkEpisode) -> Path:
     return out / "episodes" / ep.task / f"ep_{ep.spec.index:04d}.json"
 
 
+#: Where a run directory keeps its finished episodes (``episode_file``), relative to it.
+EPISODE_GLOB = "episodes/*/ep_*.json"
+
+
+def read_episodes(out: str | Path, task: str = "") -> list[dict]:
+    """The finished episodes of run directory ``out`` (each ``ep_*.json``: its row and its trace), in
+    task and index order; only the tasks whose name contains ``task``. A directory without any is an
+    empty list."""
+    return [json.loads(p.read_text()) for p in sorted(Path(out).glob(EPISODE_GLOB)) if task in p.parent.name]
+
+
 def video_file(out: Path, ep: BenchmarkEpisode) -> Path:
     return episode_file(out, ep).with_suffix(".mp4")
 
 
 def _atomic_json(path: Path, doc: Any) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    with open(tmp, "w") as f:
+    with atomic_open(path, "w") as f:
         json.dump(doc, f, indent=1, sort_keys=True)
-        f.flush()
-        os.fsync(f.fileno())
-    os.replace(tmp, path)
 
 
 def start_episode(envs: EnvCache, agent: Agent, cfg: BenchmarkConfig, ep: BenchmarkEpisode, render: bool = False):
@@ -223,15 +230,13 @@ def run_benchmark(out: str | Path, cfg: BenchmarkConfig, workers: int = 1, progr
 
         mp4_codec()  # OpenCV missing, or no codec: fail before anything runs
     spec_str = agent_spec(cfg.agent)
-    for name in cfg.tasks:
-        require_traffic(TASKS[name].traffic)
     try:  # fail here, before anything is written, on options the agent rejects (a typo, a missing checkpoint)
         check_buildable(cfg.agent, cfg.agent_kwargs)
     except ValueError as e:
         raise BenchmarkError(str(e)) from e
     out.mkdir(parents=True, exist_ok=True)
     meta_path = out / "benchmark.json"
-    if meta_path.is_file() and not any(out.glob("episodes/*/ep_*.json")):
+    if meta_path.is_file() and not any(out.glob(EPISODE_GLOB)):
         meta_path.unlink()  # a run that finished no episode: nothing to keep its options for
     if meta_path.is_file():
         old = json.loads(meta_path.read_text())
@@ -265,13 +270,12 @@ def run_benchmark(out: str | Path, cfg: BenchmarkConfig, workers: int = 1, progr
         if task_rows:
             results[name] = aggregate(task_rows)
     _atomic_json(out / "results.json", results)
-    with open(out / ".episodes.csv.tmp", "w", newline="") as f:
+    with atomic_open(out / "episodes.csv", "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=CSV_FIELDS, extrasaction="ignore")
         w.writeheader()
         for ep in episodes:
             if ep.key in rows:
                 w.writerow(rows[ep.key])
-    os.replace(out / ".episodes.csv.tmp", out / "episodes.csv")
     print(format_table(cfg.agent, results))
     print(f"this run: {len(todo) if not interrupted else '<' + str(len(todo))} episodes in {wall:.1f} s "
           f"with {workers} worker(s) ({backend.name}); {len(rows)}/{len(episodes)} episodes done; results in {out / 'results.json'}")

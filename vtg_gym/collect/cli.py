@@ -15,7 +15,7 @@ from vtg_gym.jobs.backend import add_backend_arguments, backend_from_args
 from vtg_gym.jobs.flags import check_noise_period, check_route_length
 from vtg_gym.jobs.pool import interrupt_on_signals
 from vtg_gym.jobs.recording import RECORD_CHOICES, RecordConfig
-from vtg_gym.strict import positive_int
+from vtg_gym.strict import json_object, positive_int
 
 DEFAULT_OUT = "data/vtg_driving"
 DEFAULT_TAKEOVER_HOLD_S = 1.0
@@ -97,7 +97,7 @@ def build_parser() -> argparse.ArgumentParser:
                         "checked before collecting)")
     p.add_argument("--agent", default="expert", metavar="NAME",
                    help="registered agent (or 'module:factory') that drives; it must be privileged or see the camera")
-    p.add_argument("--agent-kwargs", type=json_object, default={}, metavar="JSON",
+    p.add_argument("--agent-kwargs", type=agent_kwargs_arg, default={}, metavar="JSON",
                    help="keyword arguments of the agent's factory, e.g. '{\"checkpoint\": \"runs/vtgnet/best.pt\"}'")
     p.add_argument("--labeller", default="expert", metavar="NAME",
                    help="agent whose un-noised actions and plans are the labels; when --agent is another agent, "
@@ -123,19 +123,17 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
-def json_object(text: str) -> dict:
+def agent_kwargs_arg(text: str) -> dict:
+    """``--agent-kwargs``: a JSON object (``vtg_gym.strict.json_object``), as an argparse type."""
     try:
-        value = json.loads(text)
-    except json.JSONDecodeError as e:
-        raise argparse.ArgumentTypeError(f"not valid JSON ({e}): {text!r}") from None
-    if not isinstance(value, dict):
-        raise argparse.ArgumentTypeError(f"must be a JSON object like '{{\"key\": 1}}', got {text!r}")
-    return value
+        return json_object(text, "--agent-kwargs")
+    except ValueError as e:
+        raise argparse.ArgumentTypeError(str(e)) from None
 
 
 def config_from_args(args: argparse.Namespace) -> CollectConfig:
-    from vtg_gym.jobs.envs import available_traffic
     from vtg_gym.town.spec import available_towns
+    from vtg_gym.traffic.kinds import TRAFFIC_KINDS
     from vtg_gym.vehicles.spec import VEHICLES
     from vtg_gym.weather.presets import WEATHERS
 
@@ -148,11 +146,10 @@ def config_from_args(args: argparse.Namespace) -> CollectConfig:
         raise ValueError(f"--takeover-offset and --takeover-hold are DAgger options: they need --agent to be "
                          f"another agent than the labeller ({args.labeller!r} drives itself here)")
     traffic = split_names(args.traffic)
-    kinds = available_traffic()
     return CollectConfig(
         towns=pick(split_names(args.towns), available_towns(), "town", "--towns"),
         vehicles=pick(split_names(args.vehicles), sorted(VEHICLES), "vehicle", "--vehicles"),
-        traffic=pick(traffic, kinds, "traffic kind", "--traffic"),
+        traffic=pick(traffic, sorted(TRAFFIC_KINDS), "traffic kind", "--traffic"),
         weathers=pick(split_names(args.weathers), list(WEATHERS), "weather", "--weathers"),
         episodes_per_weather=args.episodes_per_weather, noise=args.noise, noise_period_s=args.noise_period,
         resolution=tuple(args.resolution), route_length_m=(float(lo), float(hi)), seed=args.seed, agent=args.agent,

@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from vtg_gym.strict import finite
+from vtg_gym.weather.presets import PAPER_WEATHERS
 from vtg_gym.wrappers.add_noise import NoiseConfig
 
 
@@ -70,7 +71,7 @@ class CollectConfig:
     towns: tuple[str, ...] = ("Town01",)
     vehicles: tuple[str, ...] = ("car",)
     traffic: tuple[str, ...] = ("dynamic",)
-    weathers: tuple[str, ...] = ("clear_day", "clear_sunset", "foggy_day", "rainy_day", "rainy_sunset")
+    weathers: tuple[str, ...] = PAPER_WEATHERS
     episodes_per_weather: int = 2
     noise: bool = True
     noise_period_s: float = 6.0

@@ -53,6 +53,7 @@ import numpy as np
 from gymnasium import spaces
 
 from vtg_gym.dataset.store import Dataset, DatasetError, Episode, load
+from vtg_gym.geometry import to_odometry_frame, wrap_angle
 from vtg_gym.outcome import Outcome
 from vtg_gym.strict import positive_int
 
@@ -68,18 +69,22 @@ def observation_space(height: int, width: int) -> spaces.Dict:
 
 def odometry_from_poses(position: np.ndarray, yaw: np.ndarray) -> np.ndarray:
     """[N,3] x forward, y left [m], yaw [rad] of each pose in the frame of the first one."""
-    c, s = np.cos(yaw[0]), np.sin(yaw[0])
-    d = position[:, :2] - position[0, :2]
-    rel = np.arctan2(np.sin(yaw - yaw[0]), np.cos(yaw - yaw[0]))
-    return np.stack([c * d[:, 0] + s * d[:, 1], -s * d[:, 0] + c * d[:, 1], rel], axis=1).astype(np.float32)
+    xy = to_odometry_frame(position[:, :2], position[0, :2], yaw[0])
+    return np.concatenate([xy, wrap_angle(yaw - yaw[0])[:, None]], axis=1).astype(np.float32)
 
 
-ACTION_SPACE = spaces.Box(np.array([-1, 0, 0], np.float32), np.array([1, 1, 1], np.float32), (3,), np.float32)
+def action_space() -> spaces.Box:
+    """The env's action space (steer, throttle, brake)."""
+    from vtg_gym.envs.drive_env import ACTION_HIGH, ACTION_LOW
+
+    return spaces.Box(ACTION_LOW, ACTION_HIGH, (3,), np.float32)
 
 
 def episode_buffer(ep: Episode, index: int):
     """A ``minari.data_collector.EpisodeBuffer`` of one stored episode."""
     from minari.data_collector import EpisodeBuffer
+
+    from vtg_gym.envs.drive_env import SPEED_HIGH_M_S, SPEED_LOW_M_S
 
     final = ep.final
     def obs_field(name: str, dtype) -> np.ndarray:
@@ -93,7 +98,7 @@ def episode_buffer(ep: Episode, index: int):
     limit = np.array([5000, 5000, np.pi], np.float32)
     obs = {
         "image": obs_field("image", np.uint8),
-        "speed": np.clip(obs_field("speed", np.float32).reshape(n + 1, 1), -20.0, 80.0),
+        "speed": np.clip(obs_field("speed", np.float32).reshape(n + 1, 1), SPEED_LOW_M_S, SPEED_HIGH_M_S),
         "command": obs_field("command", np.int64),
         "odometry": np.clip(odometry, -limit, limit),
     }
@@ -299,7 +304,7 @@ def export_to_minari(data: str | os.PathLike | Dataset, dataset_id: str, dataset
                     warnings.filterwarnings("ignore", message=".*author_email.*")
                     result = minari.create_dataset_from_buffers(
                         dataset_id, buffers, env=spec, eval_env=eval_spec, observation_space=observation_space(h, w),
-                        action_space=ACTION_SPACE, algorithm_name="vtg_gym expert + AddNoise",
+                        action_space=action_space(), algorithm_name="vtg_gym expert + AddNoise",
                         author=author or "vtg_gym", code_permalink="vtg_gym.dataset.minari_export",
                         description=description, jpeg_encoding=False)
             else:

@@ -24,6 +24,7 @@ from typing import Any
 
 import numpy as np
 
+from vtg_gym.atomic import atomic_open, atomic_write_bytes
 from vtg_gym.dataset.schema import FINAL_FIELDS, OPTIONAL_STEP_FIELDS, STEP_FIELDS, field_spec, validate_steps
 
 FORMAT = "vtg_gym.episodes"
@@ -72,23 +73,9 @@ def write_episode(root: str | os.PathLike, episode_id: int, steps: dict[str, np.
     arrays[_ATTRS_KEY] = np.array(json.dumps(attrs, sort_keys=True))
     path = episode_path(root, episode_id)
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    with open(tmp, "wb") as f:
+    with atomic_open(path, "wb") as f:
         np.savez_compressed(f, **arrays)
-        f.flush()
-        os.fsync(f.fileno())
-    os.replace(tmp, path)
     return path
-
-
-def atomic_write_bytes(path: Path, data: bytes) -> None:
-    """Write ``data`` to ``path`` through a temporary file beside it (fsync, rename): never half a file."""
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    with open(tmp, "wb") as f:
-        f.write(data)
-        f.flush()
-        os.fsync(f.fileno())
-    os.replace(tmp, path)
 
 
 class Episode:

@@ -12,7 +12,7 @@ import numpy as np
 from vtg_gym.sensors.camera import CameraConfig
 from vtg_gym.strict import check_keys, choice, field_names, finite
 from vtg_gym.town.spec import available_towns
-from vtg_gym.traffic.base import TRAFFIC_KINDS
+from vtg_gym.traffic.kinds import TRAFFIC_KINDS
 from vtg_gym.vehicles.spec import VEHICLES
 from vtg_gym.weather.presets import WEATHERS
 
@@ -50,7 +50,7 @@ class DriveConfig:
     town: which town to drive in (``Town01`` trains, ``Town02`` is the new town).
     vehicle: ``car`` (training) or ``motorcycle`` (the new vehicle).
     traffic: ``empty`` or ``dynamic`` (other vehicles and pedestrians).
-    traffic_density: dynamic traffic amount, 0..1 (1 = the busiest preset).
+    traffic_density: dynamic traffic amount, 0..1 (1 = the busiest preset); empty traffic has none to scale.
     weather: a weather name, or a tuple of names to sample one from per episode (``"all"`` = all five).
     camera: front camera resolution, field of view and clipping.
     control_hz: agent decisions per second [Hz]; the physics runs ``physics_hz / control_hz`` substeps.

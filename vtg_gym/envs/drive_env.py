@@ -20,8 +20,9 @@ driver keeps its own rolling buffer of frame features and motions: ``agents.driv
 
 With ``observation="state"`` the observation is instead a ``Box(-10, 10, (22,), float32)`` of
 kinematic features for privileged RL (nothing is rendered): speed, lane offset and heading error, the
-route's relative heading and lateral position 5, 10, 20 and 30 m ahead, the command one-hot, and gap
-and closing speed to the nearest vehicle and pedestrian in the ego's corridor, each divided by a
+route's relative heading and lateral position 5, 10, 20 and 30 m ahead, the command one-hot, the gap
+and closing speed to the nearest vehicle and pedestrian in the ego's corridor, and the gap and time to
+where the first vehicle and pedestrian to cross into the corridor enter it, each divided by a
 documented scale (``vtg_gym.envs.state_obs.STATE_FEATURES``; the README's table). With
 ``observation="camera+state"`` the camera Dict gains that vector as ``state``.
 
@@ -70,7 +71,7 @@ from vtg_gym.envs.privileged_info import PRIVILEGED_KEY
 from vtg_gym.envs.privileged_info import encode as encode_privileged
 from vtg_gym.envs.reward import step_reward
 from vtg_gym.envs.state_obs import STATE_BOUND, STATE_SIZE, state_vector
-from vtg_gym.geometry import wrap_angle
+from vtg_gym.geometry import to_odometry_frame, wrap_angle
 from vtg_gym.render.ground import GroundCaster, ground_map
 from vtg_gym.routing.command import Command
 from vtg_gym.routing.planner import RoutePlanner
@@ -100,11 +101,15 @@ class PrivilegedState:
     config: DriveConfig
 
 
+#: The bounds of the camera observation's ``speed`` [m/s] (a measured speed outside them is clipped).
+SPEED_LOW_M_S, SPEED_HIGH_M_S = -20.0, 80.0
+
+
 def camera_observation_space(height: int, width: int) -> spaces.Dict:
     """The ``observation="camera"`` space for an image of ``height`` x ``width`` pixels."""
     return spaces.Dict({
         "image": spaces.Box(0, 255, (height, width, 3), np.uint8),
-        "speed": spaces.Box(-20.0, 80.0, (1,), np.float32),
+        "speed": spaces.Box(SPEED_LOW_M_S, SPEED_HIGH_M_S, (1,), np.float32),
         "command": spaces.Discrete(3),
         "odometry": spaces.Box(np.array([-5000, -5000, -np.pi], np.float32),
                                np.array([5000, 5000, np.pi], np.float32), (3,), np.float32),
@@ -249,13 +254,12 @@ class DriveEnv(gym.Env):
             if image is None:
                 c = self.config.camera
                 image = self._blank = np.zeros((c.height, c.width, 3), np.uint8)
-        (x0, y0), yaw0 = self._start
-        c, s = np.cos(yaw0), np.sin(yaw0)
-        dx, dy = state.position[0] - x0, state.position[1] - y0
-        odo = np.array([c * dx + s * dy, -s * dx + c * dy, wrap_angle(state.yaw - yaw0)], dtype=np.float32)
+        start_xy, yaw0 = self._start
+        forward, left = to_odometry_frame(np.asarray(state.position)[:2], start_xy, yaw0)
+        odo = np.array([forward, left, wrap_angle(state.yaw - yaw0)], dtype=np.float32)
         return {
             "image": image,
-            "speed": np.array([np.clip(state.speed, -20.0, 80.0)], dtype=np.float32),
+            "speed": np.array([np.clip(state.speed, SPEED_LOW_M_S, SPEED_HIGH_M_S)], dtype=np.float32),
             "command": int(self.route.command[route_index]),
             "odometry": np.clip(odo, self._camera_space["odometry"].low, self._camera_space["odometry"].high),
         }

@@ -25,8 +25,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from vtg_gym.geometry import wrap_angle
+from vtg_gym.routing.command import COMMAND_NAMES
 from vtg_gym.routing.route import Route
 from vtg_gym.traffic.base import Obstacle
+from vtg_gym.traffic.corridor import track_against_route
 from vtg_gym.traffic.prediction import predict
 from vtg_gym.vehicles.spec import VehicleSpec
 from vtg_gym.vehicles.vehicle import VehicleState
@@ -52,14 +54,14 @@ def _features() -> tuple[StateFeature, ...]:
     rows = [
         StateFeature("speed", "m/s", 40 / 3.6, "forward speed / the 40 km/h target"),
         StateFeature("lane_offset", "m", 2.0, "offset from the route's centre line, left positive"),
-        StateFeature("heading_error", "rad", np.pi, "ego yaw minus route yaw, wrapped to (-pi, pi]"),
+        StateFeature("heading_error", "rad", np.pi, "ego yaw minus route yaw, wrapped to [-pi, pi)"),
     ]
     for d in AHEAD_M:
         rows.append(StateFeature(f"route_heading_{d:g}m", "rad", np.pi,
                                  f"route heading {d:g} m ahead relative to the ego's yaw (left positive)"))
         rows.append(StateFeature(f"route_y_{d:g}m", "m", d, f"lateral position (body y) of the route point {d:g} m ahead"))
     rows += [StateFeature(f"command_{c}", "1", 1.0, f"1 when the command is {c}, else 0")
-             for c in ("left", "right", "straight")]
+             for c in COMMAND_NAMES]
     for kind, _ in _KINDS:
         rows.append(StateFeature(f"{kind}_gap", "m", CORRIDOR_RANGE_M,
                                  f"bumper-to-body gap to the nearest {kind} in the corridor (1: none)"))
@@ -125,13 +127,8 @@ def _first_crossings(route: Route, s_ego: float, ego: VehicleState, spec: Vehicl
         if np.linalg.norm(np.asarray(ob.position, float) - ego.position[:2]) > reach:
             continue
         centres, ob_yaw = predict(ob, times)  # J x 2, J
-        near = np.argmin(np.linalg.norm(centres[:, None, :] - pts[None, :, :], axis=2), axis=1)
-        rel, t_near = centres - pts[near], tangent[near]
-        lateral = np.abs(t_near[:, 0] * rel[:, 1] - t_near[:, 1] * rel[:, 0])
-        along = t_near[:, 0] * rel[:, 0] + t_near[:, 1] * rel[:, 1]
-        c, sn = np.abs(np.cos(ob_yaw - yaw[near])), np.abs(np.sin(ob_yaw - yaw[near]))
-        half_across = sn * ob.length / 2 + c * ob.width / 2
-        half_along = c * ob.length / 2 + sn * ob.width / 2
+        near, lateral, along, half_across, half_along, _ = track_against_route(
+            pts, yaw, tangent, centres, ob_yaw, ob.length, ob.width)
         inside = (lateral < spec.width_m / 2 + half_across) & (np.abs(along) < half_along + 1.0)
         if inside[0] or not inside.any():
             continue  # in the corridor now (the gap features above) or never within the horizon
@@ -151,7 +148,7 @@ def state_vector(route: Route, s_ego: float, lateral: float, heading_error: floa
         i = route.index_at(s_ego + d)
         dx, dy = route.xy[i] - ego.position[:2]
         values += [wrap_angle(route.yaw[i] - ego.yaw), -s * dx + c * dy]
-    values += [float(command == k) for k in range(3)]
+    values += [float(command == k) for k in range(len(COMMAND_NAMES))]
     for _, kind in _KINDS:
         values += list(_nearest_in_corridor(route, s_ego, ego, spec, obstacles, kind))
     crossings = _first_crossings(route, s_ego, ego, spec, obstacles)

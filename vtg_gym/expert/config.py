@@ -63,8 +63,8 @@ class ExpertConfig:
     corridor_margin_m: an obstacle is in the path when its footprint comes within half the ego width
         plus this margin of the route's centre line [m].
     pedestrian_margin_m: extra corridor margin for pedestrians [m].
-    prediction_horizon_s, prediction_step_s: obstacles are extrapolated at constant velocity over this
-        horizon at this step, and the ego along the route at its speed, to see who will cut in [s].
+    prediction_horizon_s, prediction_step_s: obstacles are predicted along their known path (else at
+        constant velocity) over this horizon at this step, and the ego along the route at its speed, to see who will cut in [s].
     """
 
     target_speed_kmh: float | None = None

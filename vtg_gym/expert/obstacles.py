@@ -26,6 +26,7 @@ from vtg_gym.expert.paths import arrival_times, first_hit, predict, route_poses,
 from vtg_gym.routing.route import Route
 from vtg_gym.traffic import obb
 from vtg_gym.traffic.base import Obstacle
+from vtg_gym.traffic.corridor import track_against_route
 from vtg_gym.collision import CollisionClass
 
 
@@ -99,16 +100,9 @@ def obstacle_limit(route: Route, s_ego: float, ego_speed: float, ego_length: flo
     for ob in within_reach(obstacles, pts.min(axis=0) - grow, pts.max(axis=0) + grow, cfg.prediction_horizon_s):
         vel = np.asarray(ob.velocity, float)
         centres, ob_yaw = predict(ob, times)  # J x 2, J
-        d = np.linalg.norm(centres[:, None, :] - pts[None, :, :], axis=2)  # J x M
-        near = np.argmin(d, axis=1)
-        rel = centres - pts[near]
+        near, lateral, along, lat_extent, lon_extent, heading = track_against_route(
+            pts, yaw, tangent, centres, ob_yaw, ob.length, ob.width)
         t_near = tangent[near]
-        lateral = np.abs(t_near[:, 0] * rel[:, 1] - t_near[:, 1] * rel[:, 0])
-        along = t_near[:, 0] * rel[:, 0] + t_near[:, 1] * rel[:, 1]
-        heading = ob_yaw - yaw[near]
-        half_l, half_w = ob.length / 2.0, ob.width / 2.0
-        lat_extent = half_l * np.abs(np.sin(heading)) + half_w * np.abs(np.cos(heading))
-        lon_extent = half_l * np.abs(np.cos(heading)) + half_w * np.abs(np.sin(heading))
         speed = float(np.hypot(*vel))
         walking = ob.kind == CollisionClass.PEDESTRIAN and speed >= cfg.standing_speed_m_s
         # A person standing still (at the kerb, waiting for us to pass) gets no extra margin: walkers

@@ -22,7 +22,7 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
-from vtg_gym.dataset.store import atomic_write_bytes
+from vtg_gym.atomic import atomic_write_bytes
 from vtg_gym.jobs.pool import WorkerError, import_job
 
 _STATE: dict[str, Any] = {}  # in each Ray worker process: the job's state, kept between tasks

@@ -53,10 +53,6 @@ class Mesh:
     normals: list[np.ndarray] = field(default_factory=list)
     uvs: list[tuple[float, float]] = field(default_factory=list)
 
-    @property
-    def triangle_count(self) -> int:
-        return sum(len(v) for v in self.vertices) // 3
-
     def add(self, tris: np.ndarray, normals: np.ndarray, uv: tuple[float, float]) -> None:
         self.vertices.append(np.asarray(tris, dtype=float).reshape(-1, 3))
         self.normals.append(np.asarray(normals, dtype=float).reshape(-1, 3))

@@ -20,7 +20,7 @@ from pathlib import Path
 from vtg_gym.benchmark.paper import grid_markdown
 from vtg_gym.report import figures
 from vtg_gym.report.runs import Run, load_runs
-from vtg_gym.outcome import Outcome
+from vtg_gym.outcome import Outcome, failure_class
 
 STYLE = """body{font-family:sans-serif;margin:2em;max-width:1100px}table{border-collapse:collapse;font-size:13px}
 td,th{border:1px solid #ccc;padding:3px 7px;text-align:right}th{background:#f3f3f3}td:first-child{text-align:left}
@@ -44,7 +44,7 @@ def episode_rows(runs: list[Run], out: Path) -> list[list[str]]:
             video = ""
             if e.get("video"):
                 video = os.path.relpath(run.path / e["video"], out)
-            rows.append([run.label, e["task"], str(e["index"]), e["weather"], figures.failure_class(e)
+            rows.append([run.label, e["task"], str(e["index"]), e["weather"], failure_class(e)
                          if e["outcome"] != Outcome.SUCCESS else Outcome.SUCCESS.value, f"{100 * e['route_completion']:.1f}",
                          f"{e['time_s']:.1f}", video])
     return rows

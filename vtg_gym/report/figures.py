@@ -9,7 +9,7 @@ import numpy as np
 
 from vtg_gym.benchmark.paper import COLUMNS, column_title
 from vtg_gym.report.runs import Run
-from vtg_gym.outcome import Outcome
+from vtg_gym.outcome import failure_class
 
 #: Marker colour of each failure class on the maps.
 FAILURE_COLORS = {"static": "#e07b00", "vehicle": "#d62728", "pedestrian": "#9467bd", "timeout": "#1f77b4",
@@ -26,11 +26,6 @@ def _plt():
     except ImportError as e:
         raise ImportError('the report needs matplotlib: pip install "vtg_gym[report]"') from e
     return plt
-
-
-def failure_class(episode: dict) -> str:
-    """``static``, ``vehicle`` or ``pedestrian`` for a collision, else the outcome (timeout, off_route)."""
-    return episode["collision"] if episode["outcome"] == Outcome.COLLISION else episode["outcome"]
 
 
 def success_bars(runs: list[Run], key: str, out: Path) -> Path:

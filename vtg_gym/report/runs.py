@@ -8,6 +8,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from vtg_gym.benchmark.runner import read_episodes
 from vtg_gym.outcome import Outcome
 
 
@@ -30,7 +31,7 @@ def load_run(path: str | Path) -> Run:
     meta, results = path / "benchmark.json", path / "results.json"
     if not meta.is_file() or not results.is_file():
         raise ValueError(f"{path} is not a benchmark run directory (it needs benchmark.json and results.json)")
-    episodes = [json.loads(p.read_text()) for p in sorted(path.glob("episodes/*/ep_*.json"))]
+    episodes = read_episodes(path)
     return Run(path.resolve().name, path, json.loads(meta.read_text())["agent"], json.loads(results.read_text()),
                episodes)
 

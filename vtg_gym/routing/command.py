@@ -13,9 +13,6 @@ class Command(IntEnum):
     RIGHT = 1
     STRAIGHT = 2
 
-    @property
-    def label(self) -> str:
-        return {Command.LEFT: "turn left", Command.RIGHT: "turn right", Command.STRAIGHT: "keep straight"}[self]
 
-
-COMMAND_NAMES = [c.name.lower() for c in Command]
+#: The commands' names by value ("left", "right", "straight"): ``info["command_name"]``, the state features.
+COMMAND_NAMES = tuple(c.name.lower() for c in Command)

@@ -68,9 +68,6 @@ class Route:
     def goal(self) -> np.ndarray:
         return self.xy[-1]
 
-    def command_at(self, index: int) -> Command:
-        return Command(int(self.command[index]))
-
     def project(self, xy: np.ndarray, yaw: float, s_hint: float | None = None,
                 back_m: float = 10.0, ahead_m: float = 40.0) -> RouteProjection:
         """Project a pose onto the route, searching ``[s_hint - back_m, s_hint + ahead_m]`` when a

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from shapely import box as shapely_box
-from shapely.geometry import LineString, Polygon
+from shapely.geometry import LineString
 from shapely.geometry.base import BaseGeometry
 from shapely.ops import unary_union
 

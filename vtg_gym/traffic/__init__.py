@@ -1,4 +1,2 @@
-"""Other road users: the ``Traffic`` protocol and ``empty`` traffic (``base``), and the ``dynamic``
-traffic of vehicles and pedestrians (``dynamic``), which registers itself in ``TRAFFIC_KINDS`` here."""
-
-from vtg_gym.traffic import dynamic as _dynamic  # noqa: F401  (registers "dynamic")
+"""Other road users: the ``Traffic`` protocol and ``empty`` traffic (``base``), the ``dynamic``
+traffic of vehicles and pedestrians (``dynamic``), and the table of kinds by name (``kinds``)."""

@@ -75,17 +75,3 @@ class EmptyTraffic:
 
     def close(self) -> None:
         pass
-
-
-#: Traffic kinds by name. ``dynamic`` registers itself from ``vtg_gym.traffic.dynamic``.
-TRAFFIC_KINDS: dict[str, type] = {"empty": EmptyTraffic}
-
-
-def register_traffic(name: str, cls: type) -> None:
-    TRAFFIC_KINDS[name] = cls
-
-
-def make_traffic(name: str, client: int, town, density: float):
-    if name not in TRAFFIC_KINDS:
-        raise ValueError(f"unknown traffic {name!r}; valid choices are {sorted(TRAFFIC_KINDS)}")
-    return TRAFFIC_KINDS[name](client, town, density)

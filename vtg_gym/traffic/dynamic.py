@@ -22,13 +22,13 @@ import numpy as np
 
 from vtg_gym.town import Town
 from vtg_gym.traffic import obb
-from vtg_gym.traffic.base import Obstacle, register_traffic
+from vtg_gym.traffic.base import Obstacle
 from vtg_gym.traffic.bodies import PARK_XY, AgentBodies
 from vtg_gym.traffic.config import DynamicTrafficConfig, PedestrianBehaviour
 from vtg_gym.traffic.junctions import connector_geometry
 from vtg_gym.traffic.network import LaneNetwork
 from vtg_gym.traffic.obb import vehicle_footprint
-from vtg_gym.traffic.pedestrians import Crowd, Mode
+from vtg_gym.traffic.pedestrians import Crowd
 from vtg_gym.traffic.sidewalks import SidewalkNetwork
 from vtg_gym.traffic.vehicles import VehicleFleet
 from vtg_gym.collision import CollisionClass
@@ -161,11 +161,6 @@ class DynamicTraffic:
         eye = ego_xy - np.array([np.cos(ego_yaw), np.sin(ego_yaw)]) * cfg.view_back_m
         return in_wedge(xy, radius, eye, float(ego_yaw), self.view_half_angle_rad, cfg.view_far_m + cfg.view_back_m)
 
-    # -- for tests and analysis ----------------------------------------------------------------------
-    def pedestrians_crossing(self) -> np.ndarray:
-        """Mask of the pedestrians on the road now."""
-        return self.crowd.active & (self.crowd.mode == Mode.CROSS)
-
 
 def in_wedge(xy: np.ndarray, radius: np.ndarray, eye: np.ndarray, yaw: float, half_angle: float,
              far: float) -> np.ndarray:
@@ -179,6 +174,3 @@ def in_wedge(xy: np.ndarray, radius: np.ndarray, eye: np.ndarray, yaw: float, ha
     edge = np.where(outside <= 0, 0.0, np.where(outside < np.pi / 2, beside, dist))
     depth = rel[:, 0] * np.cos(yaw) + rel[:, 1] * np.sin(yaw)  # along the view axis: the far plane is flat
     return (depth < far + radius) & (edge < radius)
-
-
-register_traffic("dynamic", DynamicTraffic)

@@ -382,7 +382,3 @@ class Crowd:
                     return False
         return True
 
-    # -- expert's view ---------------------------------------------------------------------------------
-    def on_sidewalk_mask(self) -> np.ndarray:
-        """Which pedestrians are not on the road (every mode but CROSS)."""
-        return self.active & (self.mode != Mode.CROSS)

@@ -102,6 +102,9 @@ def get_vehicle_spec(name: str) -> VehicleSpec:
     return VEHICLES[name]
 
 
-def register_vehicle(spec: VehicleSpec) -> None:
-    """Add a vehicle (its URDF must exist in assets/vehicles, see ``vtg_gym.vehicles.urdf``)."""
+def register_vehicle(spec: VehicleSpec, *, overwrite: bool = False) -> None:
+    """Add a vehicle (its URDF must exist in assets/vehicles, see ``vtg_gym.vehicles.urdf``).
+    Registering a taken name raises ValueError unless ``overwrite=True``."""
+    if spec.name in VEHICLES and not overwrite and VEHICLES[spec.name] != spec:
+        raise ValueError(f"vehicle {spec.name!r} is already registered; pass overwrite=True to replace it")
     VEHICLES[spec.name] = spec

@@ -47,7 +47,7 @@ def _body_visuals(spec: VehicleSpec) -> str:
     out = _visual((0, 0, r + 0.15), f'<box size="{L * 0.75:.3f} {0.32:.3f} {0.35:.3f}"/>', "body")
     for x in (spec.wheelbase_m / 2, -spec.wheelbase_m / 2):
         out += _visual((x, 0, r), f'<cylinder radius="{r:.3f}" length="0.14"/>', "tyre", rpy="1.5708 0 0")
-    out += _visual((-0.15, 0, r + 0.75), f'<box size="0.35 0.45 0.6"/>', "rider")
+    out += _visual((-0.15, 0, r + 0.75), '<box size="0.35 0.45 0.6"/>', "rider")
     out += _visual((-0.05, 0, r + 1.15), '<sphere radius="0.14"/>', "helmet")
     return out
 

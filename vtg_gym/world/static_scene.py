@@ -13,10 +13,10 @@ from vtg_gym.bullet import pybullet as p
 from vtg_gym.geometry import yaw_to_quaternion
 from vtg_gym.render.mesh import Palette, palette_texture
 from vtg_gym.town import Town
+from vtg_gym.town.scenery import PROP_KINDS
 from vtg_gym.world.town_meshes import TILE_M, build_town_meshes
 
 GROUND_FRICTION = 1.0
-SOLID_KINDS = {"lamp", "tree", "pole", "fence", "building"}
 
 
 class StaticScene:
@@ -59,9 +59,10 @@ class StaticScene:
         """One compound collision body per tile holding the footprints of its solid props."""
         groups: dict[tuple[int, int], list] = {}
         for prop in self.town.props:
-            if prop.kind in SOLID_KINDS:
-                key = (int(prop.position[0] // TILE_M), int(prop.position[1] // TILE_M))
-                groups.setdefault(key, []).append(prop)
+            if prop.kind not in PROP_KINDS:  # every prop is solid: one of no known kind would be drawn, not felt
+                raise ValueError(f"prop kind {prop.kind!r} is not one of {PROP_KINDS}")
+            key = (int(prop.position[0] // TILE_M), int(prop.position[1] // TILE_M))
+            groups.setdefault(key, []).append(prop)
         ids = []
         for key in sorted(groups):
             props = groups[key]

@@ -13,7 +13,7 @@ from vtg_gym.render.ground import GroundCaster, ground_map
 from vtg_gym.render.labels import semantic_labels
 from vtg_gym.sensors.camera import Camera, CameraConfig, Lighting, mount_pose
 from vtg_gym.town import Town
-from vtg_gym.traffic.base import make_traffic
+from vtg_gym.traffic.kinds import make_traffic
 from vtg_gym.vehicles.spec import VehicleSpec
 from vtg_gym.vehicles.vehicle import Vehicle, VehicleState
 from vtg_gym.weather.effects import WeatherRenderer

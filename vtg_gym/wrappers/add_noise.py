@@ -16,7 +16,7 @@ the same seed gives the same perturbations for every agent. ``reset()`` without 
 generator.
 
 **Info** (every step, and at reset): ``noise_active`` (bool: a perturbation acts on this step's
-action), ``noise_steer`` (the noise added [-1, 1] before clipping, 0 outside perturbations),
+action), ``noise_steer`` (the noise added, within ±``max_magnitude``, before clipping; 0 outside perturbations),
 ``steer_intended`` (the agent's steering), ``steer_applied`` (what was sent to the env),
 ``action_intended`` (the agent's whole action, float32[3]) and ``noise_events`` (perturbations begun so
 far this episode). The env's own ``action_applied`` is the clipped action that reached the vehicle.
@@ -72,8 +72,6 @@ class NoiseConfig:
             raise ValueError(f"NoiseConfig.max_duration_s ({self.max_duration_s}) must be shorter than period_s ({self.period_s})")
         if not 0 <= self.min_magnitude <= self.max_magnitude <= 2:
             raise ValueError(f"NoiseConfig magnitudes must satisfy 0 <= min <= max <= 2, got {self.min_magnitude}, {self.max_magnitude}")
-        if self.first_onset_s is not None and self.first_onset_s < 0:
-            raise ValueError(f"NoiseConfig.first_onset_s must be >= 0, got {self.first_onset_s}")
 
     @classmethod
     def collecting(cls, **changes: Any) -> "NoiseConfig":
@@ -115,7 +113,11 @@ class AddNoise(gym.Wrapper, gym.utils.RecordConstructorArgs):
         # The options as plain values, so gymnasium can recreate the wrapped env from its spec (and write it as JSON).
         gym.utils.RecordConstructorArgs.__init__(self, seed=seed, **dataclasses.asdict(self.config))
         self._rng = np.random.default_rng(np.random.SeedSequence([NOISE_STREAM] + ([seed] if seed is not None else [])))
-        self._dt = float(getattr(env.unwrapped, "config").dt) if hasattr(env.unwrapped, "config") else 1.0 / 15.0
+        env_config = getattr(env.unwrapped, "config", None)
+        if not hasattr(env_config, "dt"):
+            raise TypeError(f"AddNoise times its perturbations by the env's control period, env.unwrapped.config.dt [s] "
+                            f"(every vtg_gym driving env has one); {type(env.unwrapped).__name__} has none")
+        self._dt = float(env_config.dt)
         self._step = 0
         self._event: NoiseEvent | None = None
         self._next_onset = 0

@@ -11,7 +11,7 @@ slice                   part                        values
 ``[H*W*3+1, H*W*3+4)``  ``command``, one-hot        left, right, straight
 ======================  ==========================  ==============================================
 
-The Dict's ``odometry`` (global x, y, yaw) is left out: a policy that knows where it is in one town
+The Dict's ``odometry`` (x, y, yaw from the episode's start pose) is left out: a policy that knows where it is in one town
 learns a map of it, not how to drive. :class:`FlatCameraLayout` holds the sizes and slices;
 :func:`flatten` turns one Dict observation (or a batch of them) into the vector, which is what
 ``--agent sb3`` does for a policy whose features extractor declares ``flat_camera = (H, W)``
@@ -28,10 +28,12 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+from vtg_gym.envs.drive_env import SPEED_HIGH_M_S as SPEED_HIGH
+from vtg_gym.envs.drive_env import SPEED_LOW_M_S as SPEED_LOW
+from vtg_gym.routing.command import COMMAND_NAMES
+
 #: Commands one-hot encoded (``vtg_gym.routing.command.Command``: left, right, straight).
-N_COMMANDS = 3
-#: The speed bounds of the camera Dict's ``speed`` [m/s].
-SPEED_LOW, SPEED_HIGH = -20.0, 80.0
+N_COMMANDS = len(COMMAND_NAMES)
 
 
 @dataclass(frozen=True)
