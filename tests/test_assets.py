@@ -16,7 +16,7 @@ from vtg_gym.vehicles.urdf import urdf_path, vehicle_urdf
 @pytest.mark.parametrize("name", sorted(VEHICLES))
 def test_committed_urdf_matches_its_spec(name):
     spec = VEHICLES[name]
-    assert urdf_path(spec).read_text() == vehicle_urdf(spec), "run `python -m vtg_gym.vehicles.urdf`"
+    assert urdf_path(spec).read_text() == vehicle_urdf(spec), "run `python -m vtg_gym.tools.write_urdfs`"
 
 
 def test_the_checkout_keeps_its_assets_at_the_top_level():

@@ -5,6 +5,7 @@
 * ``pictures``: each town from above with a route, and camera and chase views.
 * ``traffic_video``: a GIF and PNG frames of a drive in dynamic traffic.
 * ``weather_contact_sheet``: one viewpoint in the five weathers and both towns.
+* ``write_urdfs``: the vehicle URDFs rewritten from their specs (after changing one).
 
 Nothing in the library imports them (the top layer of the README's Architecture).
 """

@@ -103,7 +103,7 @@ def get_vehicle_spec(name: str) -> VehicleSpec:
 
 
 def register_vehicle(spec: VehicleSpec, *, overwrite: bool = False) -> None:
-    """Add a vehicle (its URDF must exist in assets/vehicles, see ``vtg_gym.vehicles.urdf``).
+    """Add a vehicle (its URDF must exist in assets/vehicles, written by ``python -m vtg_gym.tools.write_urdfs``).
     Registering a taken name raises ValueError unless ``overwrite=True``."""
     if spec.name in VEHICLES and not overwrite and VEHICLES[spec.name] != spec:
         raise ValueError(f"vehicle {spec.name!r} is already registered; pass overwrite=True to replace it")

@@ -3,7 +3,7 @@
 The kinematic structure is PyBullet's racecar (``pybullet_data/racecar/racecar.urdf``): a chassis,
 rear wheels on continuous joints, front wheels on continuous joints below revolute steering hinges.
 It is rebuilt at road scale with real masses and inertias (``globalScaling`` would not scale them).
-Run ``python -m vtg_gym.vehicles.urdf`` after changing a spec; a test checks the files are in sync.
+Run ``python -m vtg_gym.tools.write_urdfs`` after changing a spec; a test checks the files are in sync.
 """
 
 from __future__ import annotations
@@ -112,6 +112,7 @@ def urdf_path(spec: VehicleSpec) -> Path:
 
 
 def write_all() -> list[Path]:
+    """Rewrite every registered vehicle's URDF; the paths written."""
     paths = []
     for spec in VEHICLES.values():
         path = urdf_path(spec)
@@ -119,21 +120,3 @@ def write_all() -> list[Path]:
         path.write_text(vehicle_urdf(spec))
         paths.append(path)
     return paths
-
-
-def main(argv: list[str] | None = None) -> int:
-    import argparse
-
-    parser = argparse.ArgumentParser(prog="python -m vtg_gym.vehicles.urdf",
-                                     description="Rewrite the vehicle URDFs in vtg_gym/assets/vehicles from their "
-                                                 "VehicleSpec (run after changing a spec).")
-    parser.parse_args(argv)
-    for p in write_all():
-        print(f"wrote {p}")
-    return 0
-
-
-if __name__ == "__main__":
-    from vtg_gym.cli_main import run_main
-
-    run_main(main)
