@@ -21,9 +21,9 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from agents.trajectory.spec import COMMANDS, STRIDE
+from agents.trajectory.spec import COMMANDS, POINT_DT_S
 
-POINT_DT = STRIDE / 15.0
+POINT_DT = POINT_DT_S
 METRICS = ("accel", "e_v", "e_acc", "e_ad", "e_x", "e_y", "e_fd")
 LABELS = {"accel": "Accel (m/s^2)", "e_v": "E_v (m/s)", "e_acc": "E_acc (m/s^2)", "e_ad": "E_ad (m)",
           "e_x": "E_x (m)", "e_y": "E_y (m)", "e_fd": "E_fd (m)"}

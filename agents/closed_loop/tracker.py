@@ -41,13 +41,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from agents.trajectory.spec import CONTROL_HZ, FUTURE_POINTS, STRIDE
+from agents.trajectory.spec import CONTROL_HZ, FUTURE_POINTS, POINT_DT_S
 from vtg_gym.expert.lateral import lookahead_distance
 from vtg_gym.expert.longitudinal import SpeedController
 from vtg_gym.geometry import pure_pursuit
 from vtg_gym.vehicles.spec import CAR, MOTORCYCLE, VehicleSpec
 
-TRAJECTORY_DT_S = STRIDE / CONTROL_HZ  # seconds between a plan's points
+TRAJECTORY_DT_S = POINT_DT_S  # seconds between a plan's points
 
 
 def point_times(n: int) -> np.ndarray:
@@ -239,7 +239,7 @@ class YawRate:
 class TrajectoryTracker:
     """``act(trajectory[22, 3], speed, yaw_rate) -> [steer, throttle, brake]`` once per control step."""
 
-    def __init__(self, spec: VehicleSpec, gains: TrackerGains | None = None, dt_s: float = 1.0 / 15.0):
+    def __init__(self, spec: VehicleSpec, gains: TrackerGains | None = None, dt_s: float = 1.0 / CONTROL_HZ):
         self.spec = spec
         self.gains = gains or gains_for(spec)
         self.dt_s = dt_s

@@ -10,6 +10,7 @@ CONTROL_HZ = 15.0  # the env's control rate: one step is 1/15 s
 PAST_FRAMES = 12
 FUTURE_POINTS = 22
 STRIDE = 2
+POINT_DT_S = STRIDE / CONTROL_HZ  # seconds between two past frames or two future points
 VALUES = 3  # x, y, v
 COMMANDS = ("turn_left", "turn_right", "keep_straight")  # command ids 0, 1, 2
 PAST_OFFSETS = tuple(range(-STRIDE * (PAST_FRAMES - 1), 1, STRIDE))        # -22 .. 0
