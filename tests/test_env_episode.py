@@ -10,6 +10,7 @@ import pytest
 
 import vtg_gym  # noqa: F401
 from test_expert import ScriptedTraffic, straight_start  # noqa: F401  (registers scripted_test traffic)
+from vtg_gym.envs.reward import TERMS
 from vtg_gym.weather.presets import WEATHERS
 from vtg_gym.collision import CollisionClass
 
@@ -33,6 +34,10 @@ def test_reward_is_the_documented_formula_with_the_reward_option():
         _, r, term, trunc, info = env.step(action)
         assert not (term or trunc)
         assert r == pytest.approx(_expected(prev, info, 5.0), abs=1e-6)
+        terms = info["reward_terms"]  # each term apart, as RL users inspect them; they sum to the reward
+        assert tuple(terms) == TERMS and sum(terms.values()) == pytest.approx(r, abs=1e-12)
+        assert terms["progress"] == pytest.approx(2.0 * (info["route_progress_m"] - prev["route_progress_m"]))
+        assert terms["lane_offset"] == pytest.approx(-0.3 * abs(info["lane_offset_m"])) and terms["terminal"] == 0.0
         rewards.append(r)
         prev = info
     assert info["speed"] > 6.0 and abs(info["lane_offset_m"]) > 0.05  # every term was exercised
@@ -95,6 +100,7 @@ def test_a_collision_terminates_with_its_class_and_penalty():
         prev = info
     assert term and info["outcome"] == "collision" and info["collision"] == "vehicle"
     assert r == pytest.approx(_expected(prev, info, 40 / 3.6, -WEIGHTS["collision"]), abs=1e-6)
+    assert info["reward_terms"]["terminal"] == -WEIGHTS["collision"]
     env.close()
 
 

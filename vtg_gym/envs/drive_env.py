@@ -44,8 +44,9 @@ time_limit_extra_s`` (default 15 km/h and 20 s), like CARLA's benchmarks.
 ``route_completion`` (0..1), ``route_length_m``, ``distance_to_goal_m``, ``lane_offset_m`` (left
 positive), ``heading_error_rad``, ``collision`` (none/static/vehicle/pedestrian), ``command`` (int) and
 ``command_name``, ``town``, ``vehicle``, ``weather``, ``traffic``, ``time_s``, ``time_limit_s``,
-``action_applied``, ``action_clipped``, and on the last step ``outcome`` (success, collision, timeout,
-off_route). With ``privileged_info=True``, also ``privileged``: the expert's inputs as plain arrays
+``action_applied``, ``action_clipped``, after each step ``reward_terms`` (the reward's terms by name,
+``vtg_gym.envs.reward.TERMS``; they sum to the reward), and on the last step ``outcome`` (success,
+collision, timeout, off_route). With ``privileged_info=True``, also ``privileged``: the expert's inputs as plain arrays
 (``vtg_gym.envs.privileged_info``); with ``semantic_labels=True``, ``semantic``: the observed image's
 per-pixel classes (uint8 HxW, ``vtg_gym.render.labels.SEMANTIC_CLASSES``).
 
@@ -69,7 +70,7 @@ from gymnasium import spaces
 from vtg_gym.envs.config import DriveConfig
 from vtg_gym.envs.privileged_info import PRIVILEGED_KEY
 from vtg_gym.envs.privileged_info import encode as encode_privileged
-from vtg_gym.envs.reward import step_reward
+from vtg_gym.envs.reward import reward_terms, total_reward
 from vtg_gym.envs.state_obs import STATE_BOUND, STATE_SIZE, state_vector
 from vtg_gym.geometry import to_odometry_frame, wrap_angle
 from vtg_gym.render.ground import GroundCaster, ground_map
@@ -206,11 +207,12 @@ class DriveEnv(gym.Env):
         truncated = not terminated and self._t >= self.time_limit_s - 1e-9
         if truncated:
             outcome = Outcome.TIMEOUT.value
-        reward = step_reward(cfg.reward, progress, proj.lateral, proj.heading_error, state.speed,
+        terms = reward_terms(cfg.reward, progress, proj.lateral, proj.heading_error, state.speed,
                              cfg.target_speed_m_s, outcome)
         obs = self._observe(state, proj)
         info = self._info(state, proj, contact.kind, act, clipped, outcome)
-        return obs, reward, terminated, truncated, info
+        info["reward_terms"] = terms
+        return obs, total_reward(terms), terminated, truncated, info
 
     def _check_action(self, action) -> tuple[np.ndarray, bool]:
         try:
