@@ -46,8 +46,8 @@ positive), ``heading_error_rad``, ``collision`` (none/static/vehicle/pedestrian)
 ``command_name``, ``town``, ``vehicle``, ``weather``, ``traffic``, ``time_s``, ``time_limit_s``,
 ``action_applied``, ``action_clipped``, after each step ``reward_terms`` (the reward's terms by name,
 ``vtg_gym.envs.reward.TERMS``; they sum to the reward), and on the last step ``outcome`` (success,
-collision, timeout, off_route). With ``privileged_info=True``, also ``privileged``: the expert's inputs as plain arrays
-(``vtg_gym.envs.privileged_info``); with ``semantic_labels=True``, ``semantic``: the observed image's
+collision, timeout, off_route). With ``privileged_info=True``, also ``privileged``: the expert's inputs
+as plain arrays (``vtg_gym.envs.privileged_info``); with ``semantic_labels=True``, ``semantic``: the observed image's
 per-pixel classes (uint8 HxW, ``vtg_gym.render.labels.SEMANTIC_CLASSES``).
 
 **Seeding**: ``reset(seed=s)`` fixes the route, the weather (when sampled), the traffic and every random
@@ -55,6 +55,12 @@ detail; the same seed and the same actions give bit-identical observations.
 
 **Options**: every field of ``vtg_gym.envs.config.DriveConfig`` is a keyword of ``gymnasium.make``.
 ``reset(options={"weather": name})`` overrides the weather of one episode (any valid name).
+
+## Version history
+
+- v0: the only version so far (before a release, fixes changed episodes without a new id). From here a
+  change that drives any episode differently (same seed, same actions) gets a new ``-vN`` and a line here; additions that leave every episode as it was keep the id (stop 51:
+  ``info["reward_terms"]``).
 """
 
 from __future__ import annotations
