@@ -58,9 +58,9 @@ detail; the same seed and the same actions give bit-identical observations.
 
 ## Version history
 
-- v0: the only version so far (before a release, fixes changed episodes without a new id). From here a
-  change that drives any episode differently (same seed, same actions) gets a new ``-vN`` and a line here; additions that leave every episode as it was keep the id (stop 51:
-  ``info["reward_terms"]``).
+- v0: the only version so far (before a release, fixes changed episodes without a new id). From here
+  a change that drives any episode differently (same seed, same actions) gets a new ``-vN`` and a line
+  here; additions that leave every episode as it was keep the id (stop 51: ``info["reward_terms"]``).
 """
 
 from __future__ import annotations
