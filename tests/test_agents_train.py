@@ -150,10 +150,64 @@ def test_training_writes_checkpoints_logs_and_resumes_exactly():
     assert steps == sorted(set(steps))  # nothing logged twice
     again = run_training(_cfg(out_b, resume=True), log=quiet)
     assert again.steps == full.steps  # finished: nothing more to do
+    (out_b / "result.json").unlink()  # as if killed between the last checkpoint and result.json
+    run_training(_cfg(out_b, resume=True), log=quiet)
+    assert json.loads((out_b / "result.json").read_text())["steps"] == full.steps
     # The best checkpoint rebuilds the model with the training statistics.
     best = read_checkpoint(out_a / "best.pt")
     assert best["model"]["config"]["input_height"] == H and best["train"]["optimizer"] is None
     assert bool(best["state_dict"]["image_norm.fitted"]) and bool(best["state_dict"]["output_scale.fitted"])
+
+
+def test_ctrl_c_inside_a_training_step_resumes_to_the_uninterrupted_weights(monkeypatch):
+    """Ctrl-C lands mid-step, after the forward pass has drawn its dropout and moved the batch norms'
+    statistics: it is acted on once the step is done, so the state saved is a finished step's and
+    --resume ends with the same weights and buffers as a run never interrupted."""
+    import signal
+
+    from agents.train.tasks import TRAINING_TASKS
+
+    quiet = lambda *_: None  # noqa: E731
+    model_cfg = tiny_config("cnn_fc", feature_dropout=0.3)
+    out_a, out_b = scratch_dir("ctrl_c_a"), scratch_dir("ctrl_c_b")
+    full = run_training(_cfg(out_a, model="cnn_fc", epochs=1), model_cfg, log=quiet)
+    assert full.steps > 6
+    task_cls = TRAINING_TASKS["trajectory"]
+    original = task_cls.loss
+    calls = []
+
+    def loss(self, model, batch):
+        value = original(self, model, batch)
+        if model.training:
+            calls.append(1)
+            if len(calls) == 5:
+                signal.raise_signal(signal.SIGINT)  # the forward pass is done, the update not yet
+        return value
+
+    old = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        monkeypatch.setattr(task_cls, "loss", loss)
+        with pytest.raises(KeyboardInterrupt):
+            run_training(_cfg(out_b, model="cnn_fc", epochs=1), model_cfg, log=quiet)
+    finally:
+        signal.signal(signal.SIGINT, old)
+        monkeypatch.setattr(task_cls, "loss", original)
+    assert read_checkpoint(out_b / "last.pt")["train"]["step"] == 5  # the step it was in, finished
+    # A second Ctrl-C, early in the resume (before its first step): last.pt stays as it was.
+    saved = (out_b / "last.pt").read_bytes()
+
+    def plan(self, *args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(task_cls, "plan", plan)
+    with pytest.raises(KeyboardInterrupt):
+        run_training(_cfg(out_b, model="cnn_fc", epochs=1, resume=True), log=quiet)
+    monkeypatch.undo()
+    assert (out_b / "last.pt").read_bytes() == saved
+    run_training(_cfg(out_b, model="cnn_fc", epochs=1, resume=True), log=quiet)
+    a, b = read_checkpoint(out_a / "last.pt")["state_dict"], read_checkpoint(out_b / "last.pt")["state_dict"]
+    for k, v in a.items():
+        assert torch.equal(v, b[k]), k
 
 
 def test_zero_init_heads_is_for_trajectory_models_only():

@@ -140,3 +140,34 @@ def test_what_a_minari_user_does_collect_export_load_bc_evaluate(tmp_path, monke
     assert info["outcome"] in ("success", "collision", "timeout", "off_route")
     env.close()
     eval_env.close()
+
+
+def test_an_interrupted_export_leaves_no_dataset_and_the_rerun_writes_it(tmp_path, monkeypatch):
+    """The export is written beside the datasets directory and moved into place whole: stopped half-way
+    (here by an error in its second chunk) it leaves nothing under the id, and the same command then
+    exports it; a half-written folder left by an older export is named, and --overwrite replaces it."""
+    import vtg_gym.dataset.minari_export as mx
+
+    monkeypatch.setenv("MINARI_DATASETS_PATH", str(tmp_path / "minari"))
+    make_store(tmp_path / "store", n=3)
+    original, calls = mx.episode_buffer, []
+
+    def failing(ep, index):
+        calls.append(index)
+        if len(calls) == 2:
+            raise KeyboardInterrupt  # Ctrl-C after the first chunk was written
+        return original(ep, index)
+
+    monkeypatch.setattr(mx, "episode_buffer", failing)
+    with pytest.raises(KeyboardInterrupt):
+        export_to_minari(tmp_path / "store", "vtg/part-v0", chunk_episodes=1)
+    monkeypatch.setattr(mx, "episode_buffer", original)
+    assert not (tmp_path / "minari" / "vtg" / "part-v0").exists() and "vtg/part-v0" not in minari.list_local_datasets()
+    assert export_to_minari(tmp_path / "store", "vtg/part-v0", chunk_episodes=1).total_episodes == 3
+    assert not list(tmp_path.glob(".minari.partial-*"))  # the staging directory is gone
+    # A folder that is no whole dataset (what an interrupted export of an earlier version left)
+    broken = tmp_path / "minari" / "vtg" / "old-v0"
+    (broken / "data").mkdir(parents=True)
+    with pytest.raises(ValueError, match="no whole dataset"):
+        export_to_minari(tmp_path / "store", "vtg/old-v0")
+    assert export_to_minari(tmp_path / "store", "vtg/old-v0", overwrite=True).total_episodes == 3

@@ -212,10 +212,18 @@ def run_training(cfg: TrainConfig, model_cfg: Any | None = None, log: Callable[[
         state["finished"] = False  # more epochs or steps were asked for
     if state["finished"] or not more_steps or state["epoch"] >= cfg.epochs:
         log(f"run in {out} already finished ({state['stop_reason'] or 'limits reached'}); nothing to do")
-        return _result(out, state)
+        result = _result(out, state)
+        _write_result(out, result)  # (again: a run killed after its last checkpoint had not written it)
+        return result
 
     start_time = time.perf_counter()
     last_save = start_time
+    # An interrupt (Ctrl-C, SIGTERM) is acted on only between steps and outside an epoch's end: each step
+    # (its batch, forward, backward and update) and each epoch's bookkeeping run with the signals held
+    # (_signals_deferred), so the state saved on the way out is that of a finished step: the dropout RNG,
+    # the batch norms' running statistics and Adam's moments all as they were after it. An interrupt
+    # before the first step of this invocation leaves last.pt as it was.
+    progressed = False
     try:
         while state["epoch"] < cfg.epochs:
             epoch = state["epoch"]
@@ -235,24 +243,25 @@ def run_training(cfg: TrainConfig, model_cfg: Any | None = None, log: Callable[[
                                desc=f"{spec.name} epoch {epoch + 1}/{cfg.epochs}", unit="batch", leave=False)
             hit_max = False
             for i in range(state["batch_in_epoch"], len(plan)):
-                batch = to_device(task.batch(data, plan[i]), device)
-                lr = cfg.lr_at(epoch + i / len(plan))
-                for group in optimizer.param_groups:
-                    group["lr"] = lr
-                with autocast(device, cfg.amp):
-                    loss = task.loss(model, batch)
-                optimizer.zero_grad(set_to_none=True)
-                loss.backward()
-                value = float(loss.detach())
-                if not math.isfinite(value):
-                    raise FloatingPointError(f"training loss became {value} at step {state['step'] + 1}")
-                n = len(batch)
                 with _signals_deferred():  # Ctrl-C / SIGTERM land after the step and its bookkeeping
+                    batch = to_device(task.batch(data, plan[i]), device)
+                    lr = cfg.lr_at(epoch + i / len(plan))
+                    for group in optimizer.param_groups:
+                        group["lr"] = lr
+                    with autocast(device, cfg.amp):
+                        loss = task.loss(model, batch)
+                    optimizer.zero_grad(set_to_none=True)
+                    loss.backward()
+                    value = float(loss.detach())
+                    if not math.isfinite(value):
+                        raise FloatingPointError(f"training loss became {value} at step {state['step'] + 1}")
+                    n = len(batch)
                     optimizer.step()
                     state["step"] += 1
                     state["batch_in_epoch"] = i + 1
                     state["epoch_loss_sum"] += value * n
                     state["epoch_samples"] += n
+                    progressed = True
                 done_samples += n
                 window_loss += value * n
                 window_n += n
@@ -274,49 +283,53 @@ def run_training(cfg: TrainConfig, model_cfg: Any | None = None, log: Callable[[
             bar.close()
             epoch_s = time.perf_counter() - epoch_start
             train_loss = state["epoch_loss_sum"] / max(state["epoch_samples"], 1)
-            val_loss = evaluate_loss(task, model, data, "val", device, cfg.amp)
+            val_loss = evaluate_loss(task, model, data, "val", device, cfg.amp)  # an interrupt here redoes it
             score = val_loss if math.isfinite(val_loss) else train_loss
-            partial = state["batch_in_epoch"] < len(plan)  # stopped by --max-steps within the epoch
-            progress = epoch + state["batch_in_epoch"] / len(plan)
-            if not partial:  # a partial epoch keeps its position, so --resume finishes it
-                state["epoch"] += 1
-                state["batch_in_epoch"] = 0
-            improved = score < state["best_val"]
-            if improved:
-                state["best_val"], state["best_epoch"], state["bad_epochs"] = score, epoch, 0
-            else:
-                state["bad_epochs"] += 1
-            row = {"epoch": round(progress, 4), "step": state["step"], "train_loss": train_loss, "val_loss": val_loss,
-                   "best_val": state["best_val"], "samples_per_s": done_samples / max(epoch_s, 1e-9),
-                   "epoch_s": epoch_s, "lr": optimizer.param_groups[0]["lr"]}
-            state["history"].append({k: float(v) for k, v in row.items()})
-            epoch_log.append(row)
-            log(f"epoch {progress:.4g}: train loss {train_loss:.4f}, val loss {val_loss:.4f}"
-                f"{' (best)' if improved else ''}, {row['samples_per_s']:.1f} samples/s")
-            stop = ""
-            if hit_max:
-                stop = "max_steps"
-            elif state["bad_epochs"] >= cfg.patience:
-                stop = "early_stopping"
-            elif state["epoch"] >= cfg.epochs:
-                stop = "epochs"
-            state["finished"], state["stop_reason"] = bool(stop), stop
-            if improved:
-                checkpoint(out / BEST, resumable=False)
-            if cfg.keep_epochs and not partial:
-                checkpoint(out / f"epoch_{state['epoch']}.pt", resumable=False)
-            checkpoint(last_path)
-            last_save = time.perf_counter()
+            with _signals_deferred():  # the epoch's bookkeeping and its checkpoints, whole or not at all
+                partial = state["batch_in_epoch"] < len(plan)  # stopped by --max-steps within the epoch
+                progress = epoch + state["batch_in_epoch"] / len(plan)
+                if not partial:  # a partial epoch keeps its position, so --resume finishes it
+                    state["epoch"] += 1
+                    state["batch_in_epoch"] = 0
+                improved = score < state["best_val"]
+                if improved:
+                    state["best_val"], state["best_epoch"], state["bad_epochs"] = score, epoch, 0
+                else:
+                    state["bad_epochs"] += 1
+                row = {"epoch": round(progress, 4), "step": state["step"], "train_loss": train_loss,
+                       "val_loss": val_loss, "best_val": state["best_val"],
+                       "samples_per_s": done_samples / max(epoch_s, 1e-9), "epoch_s": epoch_s,
+                       "lr": optimizer.param_groups[0]["lr"]}
+                state["history"].append({k: float(v) for k, v in row.items()})
+                epoch_log.append(row)
+                log(f"epoch {progress:.4g}: train loss {train_loss:.4f}, val loss {val_loss:.4f}"
+                    f"{' (best)' if improved else ''}, {row['samples_per_s']:.1f} samples/s")
+                stop = ""
+                if hit_max:
+                    stop = "max_steps"
+                elif state["bad_epochs"] >= cfg.patience:
+                    stop = "early_stopping"
+                elif state["epoch"] >= cfg.epochs:
+                    stop = "epochs"
+                state["finished"], state["stop_reason"] = bool(stop), stop
+                if improved:
+                    checkpoint(out / BEST, resumable=False)
+                if cfg.keep_epochs and not partial:
+                    checkpoint(out / f"epoch_{state['epoch']}.pt", resumable=False)
+                checkpoint(last_path)
+                progressed = True
+                last_save = time.perf_counter()
             if stop:
                 break
     except KeyboardInterrupt:
-        checkpoint(last_path)
-        log(f"interrupted: state saved to {last_path}; continue with --resume")
+        if progressed:
+            checkpoint(last_path)
+            log(f"interrupted: state saved to {last_path}; continue with --resume")
+        else:
+            log(f"interrupted before a step: {last_path} left as it was; continue with --resume")
         raise
     result = _result(out, state)
-    with open(out / "result.json", "w") as f:
-        json.dump({"epochs": result.epochs, "steps": result.steps, "best_val": result.best_val,
-                   "best_epoch": result.best_epoch, "stop_reason": result.stop_reason}, f, indent=2)
+    _write_result(out, result)
     log(f"done ({result.stop_reason}): best val loss {result.best_val:.4f} at epoch {result.best_epoch + 1}; "
         f"checkpoints in {out}")
     return result
@@ -380,6 +393,13 @@ def init_encoders(model: torch.nn.Module, path: str, log: Callable[[str], None] 
 def _result(out: Path, state: dict[str, Any]) -> TrainResult:
     return TrainResult(out, state["epoch"], state["step"], float(state["best_val"]), int(state["best_epoch"]),
                        state["stop_reason"], list(state["history"]))
+
+
+def _write_result(out: Path, result: TrainResult) -> None:
+    """``result.json``: how the run ended."""
+    with atomic_open(out / "result.json", "w") as f:
+        json.dump({"epochs": result.epochs, "steps": result.steps, "best_val": result.best_val,
+                   "best_epoch": result.best_epoch, "stop_reason": result.stop_reason}, f, indent=2)
 
 
 def _write_run_info(out: Path, cfg: TrainConfig, name: str, model_cfg: Any, model: torch.nn.Module,

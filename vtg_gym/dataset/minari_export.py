@@ -43,6 +43,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import shutil
 import sys
 import warnings
 from contextlib import contextmanager
@@ -153,14 +154,52 @@ def check_dataset_id(dataset_id: str, datasets_dir: str | os.PathLike | None = N
     """Raise ValueError (ImportError without minari) now if ``export_to_minari`` would refuse
     ``dataset_id`` later: an id not of Minari's form, or one that already exists, unless ``overwrite``."""
     try:
-        import minari
+        import minari  # noqa: F401  (the extra is installed)
     except ImportError as e:
         raise ImportError("Minari export needs the 'minari' extra: pip install 'vtg_gym[minari]'") from e
     check_id_form(dataset_id)
     with _datasets_dir(datasets_dir):
-        if dataset_id in minari.list_local_datasets() and not overwrite:
-            raise ValueError(f"Minari dataset {dataset_id!r} already exists; pass --minari-overwrite (collect) or "
-                             "--overwrite (minari_export) to replace it, or choose another id")
+        if not overwrite:
+            _refuse_existing(dataset_id, "pass --minari-overwrite (collect) or --overwrite (minari_export) to "
+                                         "replace it, or choose another id")
+
+
+def _refuse_existing(dataset_id: str, hint: str) -> None:
+    """ValueError if a folder for ``dataset_id`` exists in the current Minari datasets directory (a whole
+    dataset, or a half-written one that minari does not list, left by an export of an earlier version)."""
+    import minari
+    from minari.storage.datasets_root_dir import get_dataset_path
+
+    path = get_dataset_path(dataset_id)
+    if path.exists():
+        what = ("already exists" if dataset_id in minari.list_local_datasets()
+                else f"has a folder that is no whole dataset ({path}, an interrupted export)")
+        raise ValueError(f"Minari dataset {dataset_id!r} {what}; {hint}")
+
+
+def _staging_dir() -> Path:
+    """A datasets directory beside the current one, for this process's export to be written in whole
+    before it is moved into place; those left by killed exports (their process gone) are removed."""
+    from minari.storage.datasets_root_dir import get_dataset_path
+
+    root = get_dataset_path()
+    for old in root.parent.glob(f".{root.name}.partial-*"):
+        pid = old.name.rsplit("-", 1)[-1]
+        if pid.isdigit() and not _alive(int(pid)):
+            shutil.rmtree(old, ignore_errors=True)
+    staging = root.parent / f".{root.name}.partial-{os.getpid()}"
+    shutil.rmtree(staging, ignore_errors=True)
+    return staging
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
 
 
 CONDITION_KEYS = ("town", "vehicle", "traffic")
@@ -252,6 +291,8 @@ def export_to_minari(data: str | os.PathLike | Dataset, dataset_id: str, dataset
         import minari
     except ImportError as e:
         raise ImportError("Minari export needs the 'minari' extra: pip install 'vtg_gym[minari]'") from e
+    from minari.storage.datasets_root_dir import get_dataset_path
+
     from vtg_gym.dataset.store import read_attrs
 
     check_id_form(dataset_id)
@@ -274,41 +315,60 @@ def export_to_minari(data: str | os.PathLike | Dataset, dataset_id: str, dataset
     first = ds[chosen[0]]
     h, w = first["image"].shape[1:3]
     with _datasets_dir(datasets_dir):
-        if dataset_id in minari.list_local_datasets():
-            if not overwrite:
-                raise ValueError(f"Minari dataset {dataset_id!r} already exists; pass overwrite=True (--overwrite)")
-            minari.delete_dataset(dataset_id)
-        keys = ("town", "vehicle", "weather", "traffic", "outcome", "seed")
-        frames = sum(int(a.get("steps") or 0) for a in attrs)
-        name = Path(ds.root).name
-        description = json.dumps({
-            "card": dataset_card(dataset_id, attrs, frames, ds.meta),
-            "source": "vtg_gym.collect episode store", "store": name, "where": where,
-            "store_meta": ds.meta, "store_episode_ids": [ds.episode_ids[k] for k in chosen],
-            "info_fields": list(INFO_FIELDS) + ["position", "yaw"],
-            "episodes": [{k: a.get(k) for k in keys} for a in attrs],
-        })
-        spec = env_spec(condition, ds.meta, sorted({str(a.get("weather")) for a in attrs}), (h, w))
-        eval_spec = eval_env_spec(condition, (h, w))
-        result = None
-        for start in range(0, len(chosen), chunk_episodes):
-            buffers = []
-            for j in range(start, min(start + chunk_episodes, len(chosen))):
-                ep = first if j == 0 else ds[chosen[j]]
-                if ep["image"].shape[1:3] != (h, w):
-                    raise ValueError(f"episode {ds.episode_ids[chosen[j]]} has images {ep['image'].shape[1:3]}, "
-                                     f"the first has {(h, w)}: one Minari dataset needs one resolution")
-                buffers.append(episode_buffer(ep, j))
-            if result is None:
-                with warnings.catch_warnings():  # no e-mail: documented above
-                    warnings.filterwarnings("ignore", message=".*author_email.*")
-                    result = minari.create_dataset_from_buffers(
-                        dataset_id, buffers, env=spec, eval_env=eval_spec, observation_space=observation_space(h, w),
-                        action_space=action_space(), algorithm_name="vtg_gym expert + AddNoise",
-                        author=author or "vtg_gym", code_permalink="vtg_gym.dataset.minari_export",
-                        description=description, jpeg_encoding=False)
-            else:
-                result.update_dataset_from_buffer(buffers)
+        if not overwrite:
+            _refuse_existing(dataset_id, "pass overwrite=True (--overwrite)")
+        final = get_dataset_path(dataset_id)
+        staging = _staging_dir()
+    # Written in a staging directory, then moved into place: an export killed half-way leaves no dataset
+    # under the id (and an existing one is replaced only by a whole new one).
+    try:
+        with _datasets_dir(staging):
+            keys = ("town", "vehicle", "weather", "traffic", "outcome", "seed")
+            frames = sum(int(a.get("steps") or 0) for a in attrs)
+            name = Path(ds.root).name
+            description = json.dumps({
+                "card": dataset_card(dataset_id, attrs, frames, ds.meta),
+                "source": "vtg_gym.collect episode store", "store": name, "where": where,
+                "store_meta": ds.meta, "store_episode_ids": [ds.episode_ids[k] for k in chosen],
+                "info_fields": list(INFO_FIELDS) + ["position", "yaw"],
+                "episodes": [{k: a.get(k) for k in keys} for a in attrs],
+            })
+            spec = env_spec(condition, ds.meta, sorted({str(a.get("weather")) for a in attrs}), (h, w))
+            eval_spec = eval_env_spec(condition, (h, w))
+            result = None
+            for start in range(0, len(chosen), chunk_episodes):
+                buffers = []
+                for j in range(start, min(start + chunk_episodes, len(chosen))):
+                    ep = first if j == 0 else ds[chosen[j]]
+                    if ep["image"].shape[1:3] != (h, w):
+                        raise ValueError(f"episode {ds.episode_ids[chosen[j]]} has images {ep['image'].shape[1:3]}, "
+                                         f"the first has {(h, w)}: one Minari dataset needs one resolution")
+                    buffers.append(episode_buffer(ep, j))
+                if result is None:
+                    with warnings.catch_warnings():  # no e-mail: documented above
+                        warnings.filterwarnings("ignore", message=".*author_email.*")
+                        result = minari.create_dataset_from_buffers(
+                            dataset_id, buffers, env=spec, eval_env=eval_spec,
+                            observation_space=observation_space(h, w), action_space=action_space(), algorithm_name="vtg_gym expert + AddNoise",
+                            author=author or "vtg_gym", code_permalink="vtg_gym.dataset.minari_export",
+                            description=description, jpeg_encoding=False)
+                else:
+                    result.update_dataset_from_buffer(buffers)
+    except BaseException:  # an error or Ctrl-C: nothing is left half-written
+        shutil.rmtree(staging, ignore_errors=True)
+        raise
+    with _datasets_dir(datasets_dir):
+        if final.exists():
+            shutil.rmtree(final)  # overwrite: the new dataset is whole, so the old one goes now
+        final.parent.mkdir(parents=True, exist_ok=True)
+        os.replace(staging / dataset_id, final)
+        namespace = Path(dataset_id).parent
+        while namespace != Path("."):  # minari's metadata of each namespace the id is in, where it has none
+            meta, there = staging / namespace / "namespace_metadata.json", get_dataset_path(str(namespace))
+            if meta.is_file() and not (there / meta.name).exists():
+                shutil.copy2(meta, there / meta.name)
+            namespace = namespace.parent
+        shutil.rmtree(staging, ignore_errors=True)
         return minari.load_dataset(dataset_id)
 
 
