@@ -20,12 +20,12 @@ from typing import Literal
 import numpy as np
 import torch
 
-from vtg_gym.atomic import atomic_open
 from agents.data.batching import build_trajectory_batch, make_clips, pack_batches
 from agents.data.offline import OfflineData
 from agents.metrics import (command_names, constant_velocity, csv_table, markdown_table, per_sample_metrics,
                             summarize)
 from agents.trajectory.spec import COMMANDS, STRIDE
+from vtg_gym.atomic import atomic_open
 from vtg_gym.routing.route_parts import PARTS, step_parts
 
 

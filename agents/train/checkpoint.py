@@ -25,9 +25,9 @@ from typing import Any
 import torch
 from torch import nn
 
-from vtg_gym.atomic import atomic_open
 from agents import registry
 from agents.dataclass_cli import as_dict, from_dict
+from vtg_gym.atomic import atomic_open
 
 FORMAT = "vtg_gym.agents.checkpoint"
 VERSION = 1

@@ -21,7 +21,6 @@ from typing import Any
 
 import torch
 
-from vtg_gym.atomic import atomic_open
 from agents import registry
 from agents.data.frames import parse_size
 from agents.data.offline import OfflineData
@@ -32,6 +31,7 @@ from agents.train.config import TrainConfig
 from agents.train.device import autocast, resolve_device, to_device
 from agents.train.csv_log import CsvLog
 from agents.train.tasks import TRAINING_TASKS
+from vtg_gym.atomic import atomic_open
 from vtg_gym.progress import progress_bar
 
 BEST, LAST = "best.pt", "last.pt"
