@@ -162,3 +162,15 @@ def test_action_intended_is_the_whole_action_and_only_the_steering_is_perturbed(
         sent = i["action_applied"]
         assert sent[1] == action[1] and sent[2] == action[2]
         assert (sent[0] != action[0]) == i["noise_active"]
+
+
+def test_an_env_without_a_control_period_is_refused():
+    """AddNoise times its perturbations in seconds by the env's control period; an env without one is
+    an error naming what it needs (it was taken as 15 Hz)."""
+    class Bare(RecordingEnv):
+        def __init__(self):
+            super().__init__()
+            del self.config
+
+    with pytest.raises(TypeError, match=r"env.unwrapped.config.dt .* Bare has none"):
+        AddNoise(Bare(), period_s=2.0)

@@ -325,8 +325,10 @@ def run_training(cfg: TrainConfig, model_cfg: Any | None = None, log: Callable[[
         if progressed:
             checkpoint(last_path)
             log(f"interrupted: state saved to {last_path}; continue with --resume")
-        else:
+        elif last_path.exists():
             log(f"interrupted before a step: {last_path} left as it was; continue with --resume")
+        else:
+            log("interrupted before the first step: nothing to save; run the same command again")
         raise
     result = _result(out, state)
     _write_result(out, result)
