@@ -210,6 +210,27 @@ def test_ctrl_c_inside_a_training_step_resumes_to_the_uninterrupted_weights(monk
         assert torch.equal(v, b[k]), k
 
 
+def test_a_step_that_fails_while_a_signal_is_held_fails_as_itself():
+    """Ctrl-C during a step that then fails (a NaN loss): the failure is raised, not a KeyboardInterrupt
+    whose handler would save the failed step as resumable; the handlers are put back."""
+    import signal
+
+    from agents.train.loop import _signals_deferred
+
+    old = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        with pytest.raises(FloatingPointError):
+            with _signals_deferred():
+                signal.raise_signal(signal.SIGINT)
+                raise FloatingPointError("training loss became nan")
+        assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+        with pytest.raises(KeyboardInterrupt):  # a block that ends well acts on the held signal after it
+            with _signals_deferred():
+                signal.raise_signal(signal.SIGINT)
+    finally:
+        signal.signal(signal.SIGINT, old)
+
+
 def test_zero_init_heads_is_for_trajectory_models_only():
     with pytest.raises(ValueError, match="--zero-init-heads applies to trajectory models"):
         run_training(_cfg(scratch_dir("zi"), model="cilrs", zero_init_heads=True), tiny_config("cilrs"),

@@ -164,7 +164,7 @@ def test_an_interrupted_export_leaves_no_dataset_and_the_rerun_writes_it(tmp_pat
     monkeypatch.setattr(mx, "episode_buffer", original)
     assert not (tmp_path / "minari" / "vtg" / "part-v0").exists() and "vtg/part-v0" not in minari.list_local_datasets()
     assert export_to_minari(tmp_path / "store", "vtg/part-v0", chunk_episodes=1).total_episodes == 3
-    assert not list(tmp_path.glob(".minari.partial-*"))  # the staging directory is gone
+    assert not list((tmp_path / "minari").glob(".partial-*"))  # the staging directory is gone
     # A folder that is no whole dataset (what an interrupted export of an earlier version left)
     broken = tmp_path / "minari" / "vtg" / "old-v0"
     (broken / "data").mkdir(parents=True)

@@ -89,12 +89,16 @@ def _signals_deferred():
     caught: list[int] = []
     held = [s for s in (signal.SIGINT, signal.SIGTERM) if signal.getsignal(s) is not None]  # None: set outside Python
     old = {s: signal.signal(s, lambda signum, frame: caught.append(signum)) for s in held}
+    failed = False
     try:
         yield
+    except BaseException:  # the block's own error (a NaN loss, out of memory) goes on as itself: a signal
+        failed = True      # held meanwhile is not turned into a KeyboardInterrupt that saves the failed step
+        raise
     finally:
         for s, handler in old.items():
             signal.signal(s, handler)
-        for s in dict.fromkeys(caught):  # each signal once, in the order it came
+        for s in dict.fromkeys([] if failed else caught):  # each signal once, in the order it came
             handler = old[s]
             if callable(handler):
                 handler(s, None)

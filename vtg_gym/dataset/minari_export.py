@@ -44,6 +44,7 @@ import argparse
 import json
 import os
 import shutil
+import socket
 import sys
 import warnings
 from contextlib import contextmanager
@@ -178,16 +179,17 @@ def _refuse_existing(dataset_id: str, hint: str) -> None:
 
 
 def _staging_dir() -> Path:
-    """A datasets directory beside the current one, for this process's export to be written in whole
-    before it is moved into place; those left by killed exports (their process gone) are removed."""
+    """A hidden datasets directory inside the current one (``.partial-HOST-PID``: minari lists no hidden
+    folder, and a rename within one file system is atomic), for this process's export to be written in
+    whole before it is moved into place; those left by killed exports of this host are removed."""
     from minari.storage.datasets_root_dir import get_dataset_path
 
-    root = get_dataset_path()
-    for old in root.parent.glob(f".{root.name}.partial-*"):
-        pid = old.name.rsplit("-", 1)[-1]
+    root, host = get_dataset_path(), socket.gethostname()
+    for old in root.glob(f".partial-{host}-*"):  # also a killed overwrite's ".replaced" old dataset
+        pid = old.name.rsplit("-", 1)[-1].removesuffix(".replaced")
         if pid.isdigit() and not _alive(int(pid)):
             shutil.rmtree(old, ignore_errors=True)
-    staging = root.parent / f".{root.name}.partial-{os.getpid()}"
+    staging = root / f".partial-{host}-{os.getpid()}"
     shutil.rmtree(staging, ignore_errors=True)
     return staging
 
@@ -358,10 +360,20 @@ def export_to_minari(data: str | os.PathLike | Dataset, dataset_id: str, dataset
         shutil.rmtree(staging, ignore_errors=True)
         raise
     with _datasets_dir(datasets_dir):
-        if final.exists():
-            shutil.rmtree(final)  # overwrite: the new dataset is whole, so the old one goes now
+        if not overwrite and final.exists():  # written meanwhile by another export or collect
+            shutil.rmtree(staging, ignore_errors=True)
+            _refuse_existing(dataset_id, "pass overwrite=True (--overwrite)")
         final.parent.mkdir(parents=True, exist_ok=True)
-        os.replace(staging / dataset_id, final)
+        old = staging.with_name(staging.name + ".replaced")
+        if final.exists():
+            os.replace(final, old)  # the old dataset aside (overwrite), back in place if the move fails
+        try:
+            os.replace(staging / dataset_id, final)
+        except BaseException:
+            if old.exists():
+                os.replace(old, final)
+            raise
+        shutil.rmtree(old, ignore_errors=True)
         namespace = Path(dataset_id).parent
         while namespace != Path("."):  # minari's metadata of each namespace the id is in, where it has none
             meta, there = staging / namespace / "namespace_metadata.json", get_dataset_path(str(namespace))
