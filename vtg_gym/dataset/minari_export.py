@@ -293,8 +293,6 @@ def export_to_minari(data: str | os.PathLike | Dataset, dataset_id: str, dataset
         import minari
     except ImportError as e:
         raise ImportError("Minari export needs the 'minari' extra: pip install 'vtg_gym[minari]'") from e
-    from minari.storage.datasets_root_dir import get_dataset_path
-
     from vtg_gym.dataset.store import read_attrs
 
     check_id_form(dataset_id)
@@ -319,7 +317,6 @@ def export_to_minari(data: str | os.PathLike | Dataset, dataset_id: str, dataset
     with _datasets_dir(datasets_dir):
         if not overwrite:
             _refuse_existing(dataset_id, "pass overwrite=True (--overwrite)")
-        final = get_dataset_path(dataset_id)
         staging = _staging_dir()
     # Written in a staging directory, then moved into place: an export killed half-way leaves no dataset
     # under the id (and an existing one is replaced only by a whole new one).
@@ -351,8 +348,8 @@ def export_to_minari(data: str | os.PathLike | Dataset, dataset_id: str, dataset
                         warnings.filterwarnings("ignore", message=".*author_email.*")
                         result = minari.create_dataset_from_buffers(
                             dataset_id, buffers, env=spec, eval_env=eval_spec,
-                            observation_space=observation_space(h, w), action_space=action_space(), algorithm_name="vtg_gym expert + AddNoise",
-                            author=author or "vtg_gym", code_permalink="vtg_gym.dataset.minari_export",
+                            observation_space=observation_space(h, w), action_space=action_space(),
+                            algorithm_name="vtg_gym expert + AddNoise", author=author or "vtg_gym", code_permalink="vtg_gym.dataset.minari_export",
                             description=description, jpeg_encoding=False)
                 else:
                     result.update_dataset_from_buffer(buffers)
@@ -360,28 +357,39 @@ def export_to_minari(data: str | os.PathLike | Dataset, dataset_id: str, dataset
         shutil.rmtree(staging, ignore_errors=True)
         raise
     with _datasets_dir(datasets_dir):
-        if not overwrite and final.exists():  # written meanwhile by another export or collect
-            shutil.rmtree(staging, ignore_errors=True)
-            _refuse_existing(dataset_id, "pass overwrite=True (--overwrite)")
-        final.parent.mkdir(parents=True, exist_ok=True)
-        old = staging.with_name(staging.name + ".replaced")
-        if final.exists():
-            os.replace(final, old)  # the old dataset aside (overwrite), back in place if the move fails
-        try:
-            os.replace(staging / dataset_id, final)
-        except BaseException:
-            if old.exists():
-                os.replace(old, final)
-            raise
-        shutil.rmtree(old, ignore_errors=True)
-        namespace = Path(dataset_id).parent
-        while namespace != Path("."):  # minari's metadata of each namespace the id is in, where it has none
-            meta, there = staging / namespace / "namespace_metadata.json", get_dataset_path(str(namespace))
-            if meta.is_file() and not (there / meta.name).exists():
-                shutil.copy2(meta, there / meta.name)
-            namespace = namespace.parent
-        shutil.rmtree(staging, ignore_errors=True)
+        _publish(staging, dataset_id, overwrite)
         return minari.load_dataset(dataset_id)
+
+
+def _publish(staging: Path, dataset_id: str, overwrite: bool) -> None:
+    """Move the whole dataset ``dataset_id`` written in ``staging`` into the current datasets directory
+    (and minari's metadata of each namespace it is in, where that has none), then remove ``staging``.
+    An existing dataset is an error unless ``overwrite`` (one may have been written meanwhile); it is
+    set aside until the new one is in place, and put back if the move fails."""
+    from minari.storage.datasets_root_dir import get_dataset_path
+
+    final = get_dataset_path(dataset_id)
+    if not overwrite and final.exists():
+        shutil.rmtree(staging, ignore_errors=True)
+        _refuse_existing(dataset_id, "pass overwrite=True (--overwrite)")
+    final.parent.mkdir(parents=True, exist_ok=True)
+    old = staging.with_name(staging.name + ".replaced")
+    if final.exists():
+        os.replace(final, old)
+    try:
+        os.replace(staging / dataset_id, final)
+    except BaseException:
+        if old.exists():
+            os.replace(old, final)
+        raise
+    shutil.rmtree(old, ignore_errors=True)
+    namespace = Path(dataset_id).parent
+    while namespace != Path("."):
+        meta, there = staging / namespace / "namespace_metadata.json", get_dataset_path(str(namespace))
+        if meta.is_file() and not (there / meta.name).exists():
+            shutil.copy2(meta, there / meta.name)
+        namespace = namespace.parent
+    shutil.rmtree(staging, ignore_errors=True)
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -47,8 +47,8 @@ positive), ``heading_error_rad``, ``collision`` (none/static/vehicle/pedestrian)
 ``action_applied``, ``action_clipped``, after each step ``reward_terms`` (the reward's terms by name,
 ``vtg_gym.envs.reward.TERMS``; they sum to the reward), and on the last step ``outcome`` (success,
 collision, timeout, off_route). With ``privileged_info=True``, also ``privileged``: the expert's inputs
-as plain arrays (``vtg_gym.envs.privileged_info``); with ``semantic_labels=True``, ``semantic``: the observed image's
-per-pixel classes (uint8 HxW, ``vtg_gym.render.labels.SEMANTIC_CLASSES``).
+as plain arrays (``vtg_gym.envs.privileged_info``); with ``semantic_labels=True``, ``semantic``: the
+observed image's per-pixel classes (uint8 HxW, ``vtg_gym.render.labels.SEMANTIC_CLASSES``).
 
 **Seeding**: ``reset(seed=s)`` fixes the route, the weather (when sampled), the traffic and every random
 detail; the same seed and the same actions give bit-identical observations.

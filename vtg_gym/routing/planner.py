@@ -75,7 +75,7 @@ class RoutePlanner:
         for _ in range(max_tries):
             start, goal = self.random_lane_point(rng), self.random_lane_point(rng)
             route = self.plan(start, goal)
-            if min_length_m <= route.length <= max_length_m and np.linalg.norm(route.goal - route.xy[0]) >= min_goal:
+            if _fits(route, min_length_m, max_length_m, min_goal):
                 return route
         route = self.walked_route(rng, min_length_m, max_length_m, min_goal, max_tries)
         if route is None:
@@ -100,8 +100,7 @@ class RoutePlanner:
                     goal = first + int(np.searchsorted(along, target))
                     if goal > first:
                         route = Route(self.graph, path, start.index, goal, self.command_distance_m)
-                        if (min_length_m <= route.length <= max_length_m
-                                and np.linalg.norm(route.goal - route.xy[0]) >= min_goal_distance_m):
+                        if _fits(route, min_length_m, max_length_m, min_goal_distance_m):
                             return route
                     break
                 before = float(along[-1])
@@ -110,3 +109,9 @@ class RoutePlanner:
                     break
                 path.append(successors[int(rng.integers(len(successors)))])
         return None
+
+
+def _fits(route: Route, min_length_m: float, max_length_m: float, min_goal_distance_m: float) -> bool:
+    """The route's length is in [min, max] and its goal at least ``min_goal_distance_m`` from its start."""
+    return bool(min_length_m <= route.length <= max_length_m
+                and np.linalg.norm(route.goal - route.xy[0]) >= min_goal_distance_m)

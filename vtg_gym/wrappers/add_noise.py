@@ -16,8 +16,8 @@ the same seed gives the same perturbations for every agent. ``reset()`` without 
 generator.
 
 **Info** (every step, and at reset): ``noise_active`` (bool: a perturbation acts on this step's
-action), ``noise_steer`` (the noise added, within ±``max_magnitude``, before clipping; 0 outside perturbations),
-``steer_intended`` (the agent's steering), ``steer_applied`` (what was sent to the env),
+action), ``noise_steer`` (the noise added, within ±``max_magnitude``, before clipping; 0 outside
+perturbations), ``steer_intended`` (the agent's steering), ``steer_applied`` (what was sent to the env),
 ``action_intended`` (the agent's whole action, float32[3]) and ``noise_events`` (perturbations begun so
 far this episode). The env's own ``action_applied`` is the clipped action that reached the vehicle.
 """

@@ -28,8 +28,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from vtg_gym.envs.drive_env import SPEED_HIGH_M_S as SPEED_HIGH
-from vtg_gym.envs.drive_env import SPEED_LOW_M_S as SPEED_LOW
+from vtg_gym.envs.drive_env import SPEED_HIGH_M_S, SPEED_LOW_M_S
 from vtg_gym.routing.command import COMMAND_NAMES
 
 #: Commands one-hot encoded (``vtg_gym.routing.command.Command``: left, right, straight).
@@ -75,7 +74,7 @@ class FlatCameraLayout:
         low = np.zeros(self.size, np.float32)
         high = np.ones(self.size, np.float32)
         high[self.image] = 255.0
-        low[self.speed], high[self.speed] = SPEED_LOW, SPEED_HIGH
+        low[self.speed], high[self.speed] = SPEED_LOW_M_S, SPEED_HIGH_M_S
         return spaces.Box(low, high, dtype=np.float32)
 
     @classmethod
