@@ -72,10 +72,41 @@ def test_frame_planner_learns_and_its_encoder_starts_a_frozen_vtgnet():
     assert torch.allclose(a, b, atol=1e-4)
 
 
+def test_frozen_trunk_bn_trains_the_convolutions_and_keeps_the_statistics():
+    data = fixture_dataset()
+    fp_dir = scratch_dir("fp_bn")
+    _train("frame_planner", fp_dir, data, epochs=1)
+    vt_dir = scratch_dir("vt_frozen_bn")
+    res = _train("vtgnet", vt_dir, data, epochs=1, batch_size=12, clip_len=6, init_encoder=str(fp_dir / "best.pt"),
+                 frozen_trunk_bn=True)
+    assert res.steps > 0
+    planner, _ = load_model(fp_dir / "best.pt")
+    vtg, _ = load_model(vt_dir / "last.pt")
+    src = planner.encoder.trunk.state_dict()
+    for branch in vtg.branches:
+        trunk = branch.encoder.trunk.state_dict()
+        stats = [k for k in trunk if k.endswith(("running_mean", "running_var"))]
+        assert stats and all(torch.equal(trunk[k], src[k]) for k in stats)  # the checkpoint's statistics kept
+        convs = [k for k, v in trunk.items() if k.endswith("weight") and v.dim() == 4]
+        assert any(not torch.equal(trunk[k], src[k]) for k in convs)  # while the convolutions trained
+    # without the option the same run moves the statistics
+    moved_dir = scratch_dir("vt_bn_moves")
+    assert _train("vtgnet", moved_dir, data, epochs=1, batch_size=12, clip_len=6,
+                  init_encoder=str(fp_dir / "best.pt")).steps > 0
+    trunk = load_model(moved_dir / "last.pt")[0].branches[0].encoder.trunk.state_dict()
+    assert any(not torch.equal(trunk[k], src[k]) for k in trunk if k.endswith("running_var"))
+
+
 def test_errors_name_the_problem():
     data = fixture_dataset()
     with pytest.raises(ValueError, match="--freeze-trunk needs --init-encoder"):
         TrainConfig(model="vtgnet", data=data, out="x", freeze_trunk=True)
+    with pytest.raises(ValueError, match="--frozen-trunk-bn keeps the batch-norm statistics a checkpoint brought"):
+        TrainConfig(model="vtgnet", data=data, out="x", frozen_trunk_bn=True)
+    with pytest.raises(ValueError, match="--freeze-trunk already fixes the whole trunk"):
+        TrainConfig(model="vtgnet", data=data, out="x", init_encoder="fp.pt", freeze_trunk=True, frozen_trunk_bn=True)
+    with pytest.raises(ValueError, match="--freeze-trunk applies to the trunks of trajectory models; cilrs"):
+        TrainConfig(model="cilrs", data=data, out="x", init_encoder="fp.pt", freeze_trunk=True)
     cilrs_dir = scratch_dir("cilrs_src")
     _train("cilrs", cilrs_dir, data, epochs=1)
     with pytest.raises(ValueError, match="does not fit"):  # another MobileNet width

@@ -119,6 +119,12 @@ class TrainConfig:
     freeze_trunk: bool = False
     """Trajectory models: keep the MobileNet-V2 trunks fixed (with --init-encoder or --init-weights): each frame's pooled
     features are computed once and cached, and only the projections and generators train."""
+    frozen_trunk_bn: bool = False
+    """Trajectory models with a trainable trunk (no --freeze-trunk), started from --init-weights or
+    --init-encoder: the trunks' batch norms stay in eval mode, normalising with the running statistics the
+    checkpoint brought, while the convolutions and the norms' scale and shift train. A batch of clips
+    shows each command branch a few dozen frames of one or two clips, whose statistics are not the
+    data's (the frozen batch norm of detection fine-tuning, Wu and He 2018)."""
     fast_cpu: Literal["auto", "on", "off"] = "auto"
     """Run the CNN trunk under bfloat16 autocast in channels-last layout: faster on CPUs with native
     bf16 (AMX or AVX512-BF16), several times slower where bf16 is emulated (AVX2); auto: on only where
@@ -186,6 +192,13 @@ class TrainConfig:
         if self.freeze_trunk and not (self.init_encoder or self.init_weights):
             raise ValueError("--freeze-trunk needs --init-encoder or --init-weights (a frozen random trunk "
                              "learns nothing)")
+        if self.frozen_trunk_bn:
+            if self.freeze_trunk:
+                raise ValueError("--frozen-trunk-bn keeps a trainable trunk's batch norms fixed; --freeze-trunk already "
+                                 "fixes the whole trunk: give one of them")
+            if not (self.init_encoder or self.init_weights):
+                raise ValueError("--frozen-trunk-bn keeps the batch-norm statistics a checkpoint brought; give "
+                                 "--init-weights or --init-encoder (a new trunk has none to keep)")
         if self.init_input_size:
             if not self.init_weights:
                 raise ValueError("--init-input-size resizes the input of an --init-weights checkpoint; give --init-weights "
@@ -205,6 +218,10 @@ class TrainConfig:
         for name in ("epochs", "batch_size", "clip_len", "sample_stride", "stop_oversample", "turn_oversample"):
             if getattr(self, name) < 1:
                 raise ValueError(f"--{name.replace('_', '-')} must be >= 1, got {getattr(self, name)}")
+        if (self.freeze_trunk or self.frozen_trunk_bn) and registry.get(self.model).task != "trajectory":
+            flag = "--freeze-trunk" if self.freeze_trunk else "--frozen-trunk-bn"
+            raise ValueError(f"{flag} applies to the trunks of trajectory models; {self.model} is a "
+                             f"{registry.get(self.model).task} model")
         if self.stop_oversample > 1 and registry.get(self.model).task != "trajectory":
             raise ValueError(f"--stop-oversample draws trajectory labels' stops; {self.model} is a "
                              f"{registry.get(self.model).task} model (--turn-oversample serves every model)")

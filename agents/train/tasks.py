@@ -181,11 +181,17 @@ class TrajectoryTask:
         log(f"frozen trunk: pooled features of {frames} frames (cached in the datasets' .cache/pooled_{key})")
 
     def train_mode(self, model: nn.Module) -> None:
-        """model.train(), with a frozen trunk's batch norms kept in eval mode."""
+        """model.train(), with a frozen trunk kept in eval mode, and with --frozen-trunk-bn the trunks'
+        batch norms."""
         model.train()
         if self.cfg.freeze_trunk:
             for b in model.branches:
                 b.encoder.trunk.eval()
+        elif self.cfg.frozen_trunk_bn:
+            for b in model.branches:
+                for m in b.encoder.trunk.modules():
+                    if isinstance(m, nn.modules.batchnorm._BatchNorm):
+                        m.eval()
 
     def plan(self, data: OfflineData, split: str, epoch: int | None) -> list[Any]:
         """Training (``epoch`` given): shuffled clips of ``clip_len``, the stop samples' clips repeated
