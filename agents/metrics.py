@@ -23,13 +23,12 @@ import numpy as np
 
 from agents.trajectory.spec import COMMANDS, POINT_DT_S
 
-POINT_DT = POINT_DT_S
 METRICS = ("accel", "e_v", "e_acc", "e_ad", "e_x", "e_y", "e_fd")
 LABELS = {"accel": "Accel (m/s^2)", "e_v": "E_v (m/s)", "e_acc": "E_acc (m/s^2)", "e_ad": "E_ad (m)",
           "e_x": "E_x (m)", "e_y": "E_y (m)", "e_fd": "E_fd (m)"}
 
 
-def accelerations(speeds: np.ndarray, v0: np.ndarray | None = None, point_dt: float = POINT_DT) -> np.ndarray:
+def accelerations(speeds: np.ndarray, v0: np.ndarray | None = None, point_dt: float = POINT_DT_S) -> np.ndarray:
     """[N,22] speeds -> [N,22] accelerations (from v0) or [N,21] (without v0) [m/s^2]."""
     v = np.asarray(speeds, dtype=np.float64)
     if v0 is not None:
@@ -38,7 +37,7 @@ def accelerations(speeds: np.ndarray, v0: np.ndarray | None = None, point_dt: fl
 
 
 def per_sample_metrics(pred: np.ndarray, target: np.ndarray, v0: np.ndarray | None = None,
-                       point_dt: float = POINT_DT) -> dict[str, np.ndarray]:
+                       point_dt: float = POINT_DT_S) -> dict[str, np.ndarray]:
     """Each metric of each sample: {name: [N]}."""
     pred, target = np.asarray(pred, np.float64), np.asarray(target, np.float64)
     if pred.shape != target.shape or pred.ndim != 3 or pred.shape[2] != 3:
@@ -77,7 +76,7 @@ def command_names(command: np.ndarray) -> np.ndarray:
 
 
 def driving_style(trajectories: np.ndarray, v0: np.ndarray | None = None, labels: np.ndarray | None = None,
-                  point_dt: float = POINT_DT) -> dict[str, tuple[float, float]]:
+                  point_dt: float = POINT_DT_S) -> dict[str, tuple[float, float]]:
     """Table III: mean and std of |acceleration| over every point of every trajectory, per group."""
     acc = np.abs(accelerations(np.asarray(trajectories)[..., 2], v0, point_dt))
     n = acc.shape[0]
@@ -86,7 +85,7 @@ def driving_style(trajectories: np.ndarray, v0: np.ndarray | None = None, labels
             for g in sorted(set(labels.tolist()))}
 
 
-def displacement_by_horizon(pred: np.ndarray, target: np.ndarray, point_dt: float = POINT_DT
+def displacement_by_horizon(pred: np.ndarray, target: np.ndarray, point_dt: float = POINT_DT_S
                             ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Fig. 7: preview time [s] of each point, mean and std over samples of its displacement error [m]."""
     disp = np.linalg.norm(np.asarray(pred)[..., :2] - np.asarray(target)[..., :2], axis=2)

@@ -10,9 +10,10 @@ import torch
 
 import vtg_gym  # noqa: F401
 from agents.closed_loop import TrajectoryTracker
-from agents.closed_loop.tracker import TRAJECTORY_DT_S, gains_for
+from agents.closed_loop.tracker import gains_for
 from agents.registry import get as get_model
 from agents.train.checkpoint import save_checkpoint
+from agents.trajectory.spec import POINT_DT_S
 from agents_helpers import scratch_dir, tiny_config
 from vtg_gym.agent import EpisodeDescription, make_agent
 from vtg_gym.sensors.camera import CameraConfig
@@ -23,7 +24,7 @@ def route_plan(base, v=9.0):
     """The plan a perfect planner would give: the route ahead at speed v, in the body frame."""
     pv = base.privileged()
     r, ego = pv.route, pv.ego
-    s = pv.route_progress_m + v * TRAJECTORY_DT_S * np.arange(1, 23)
+    s = pv.route_progress_m + v * POINT_DT_S * np.arange(1, 23)
     xy = np.stack([np.interp(s, r.s, r.xy[:, 0]), np.interp(s, r.s, r.xy[:, 1])], 1) - ego.position[:2]
     c, sn = np.cos(ego.yaw), np.sin(ego.yaw)
     return np.stack([-(xy @ [-sn, c]), xy @ [c, sn], np.full(22, v)], 1)
@@ -49,7 +50,7 @@ def test_tracker_drives_a_route_plan_to_the_goal(vehicle):
 
 def test_tracker_steers_towards_the_plan_and_brakes_for_a_stop():
     tracker = TrajectoryTracker(VEHICLES["car"])
-    t = np.arange(1, 23)[:, None] * TRAJECTORY_DT_S
+    t = np.arange(1, 23)[:, None] * POINT_DT_S
     straight = np.hstack([np.zeros((22, 1)), 8.0 * t, np.full((22, 1), 8.0)])
     left = straight.copy()
     left[:, 0] = -0.05 * left[:, 1] ** 2  # x is to the right: negative x curves left
@@ -65,9 +66,9 @@ def test_tracker_steers_towards_the_plan_and_brakes_for_a_stop():
 
 def slowing_plan(v0=10.0, v_end=4.0):
     """A straight plan that slows evenly from v0 to v_end over its 3 s (never below stop speed)."""
-    t = np.arange(1, 23) * TRAJECTORY_DT_S
+    t = np.arange(1, 23) * POINT_DT_S
     v = v0 + (v_end - v0) * t / t[-1]
-    s = np.cumsum(v * TRAJECTORY_DT_S)
+    s = np.cumsum(v * POINT_DT_S)
     return np.stack([np.zeros(22), s, v], 1)
 
 
@@ -92,9 +93,9 @@ def test_slowdown_braking_follows_the_rate_a_late_slowing_plan_asks_for():
     it still gets throttle. With slowdown_decel_min_m_s2 the tracker brakes at the plan's mean rate to its
     points at least slowdown_from_s ahead; a plan a little below the current speed everywhere (the
     learned plan's start) is no slowdown; below the pull-away speed it is off; bad values are refused."""
-    t = np.arange(1, 23) * TRAJECTORY_DT_S
+    t = np.arange(1, 23) * POINT_DT_S
     v = 10.0 - 5.0 * (t / t[-1]) ** 2
-    plan = np.stack([np.zeros(22), np.cumsum(v * TRAJECTORY_DT_S), v], 1)
+    plan = np.stack([np.zeros(22), np.cumsum(v * POINT_DT_S), v], 1)
     car = VEHICLES["car"]
     on = TrajectoryTracker(car, gains_for(car, {"slowdown_decel_min_m_s2": 1.0}))
     rate = on.slowdown_decel(plan, 10.0)
@@ -122,7 +123,7 @@ def test_urgent_slowdown_targets_the_plans_slowest_point_at_once():
     ahead; with urgent_slowdown_m_s below the 3 m/s drop the target is 7 m/s now (it brakes), above it
     nothing changes."""
     v = np.concatenate([np.full(12, 10.0), np.linspace(10.0, 7.0, 10)])
-    plan = np.stack([np.zeros(22), np.cumsum(v * TRAJECTORY_DT_S), v], 1)
+    plan = np.stack([np.zeros(22), np.cumsum(v * POINT_DT_S), v], 1)
     default = TrajectoryTracker(VEHICLES["car"]).act(plan, 10.0)
     assert default[2] == 0.0  # no brake: the plan's next 0.4 s are at 10 m/s
     urgent = TrajectoryTracker(VEHICLES["car"], gains_for(VEHICLES["car"], {"urgent_slowdown_m_s": 2.0})).act(plan, 10.0)
@@ -139,7 +140,7 @@ def test_commit_stop_brakes_a_hedged_stop_at_its_deceleration():
     above the plan's last speed it brakes at commit_stop_decel_m_s2 at least, below it nothing changes;
     at walking pace (below pull_away_speed_m_s) the tracker is left to the plan."""
     v = np.concatenate([np.full(14, 10.0), np.linspace(10.0, 1.6, 8)])
-    plan = np.stack([np.zeros(22), np.cumsum(v * TRAJECTORY_DT_S), v], 1)
+    plan = np.stack([np.zeros(22), np.cumsum(v * POINT_DT_S), v], 1)
     car = VEHICLES["car"]
     default = TrajectoryTracker(car).act(plan, 10.0)
     assert default[2] == 0.0
@@ -165,7 +166,7 @@ def test_commit_stop_brakes_a_hedged_stop_at_its_deceleration():
 
 def arc_plan(radius_m, v=10.0, straight_m=0.0):
     """A plan at v m/s: straight ahead for straight_m, then a left arc of radius_m (x right, y forward)."""
-    d = v * TRAJECTORY_DT_S * np.arange(1, 23)
+    d = v * POINT_DT_S * np.arange(1, 23)
     on_arc = np.maximum(d - straight_m, 0.0) / radius_m
     x = np.where(d < straight_m, 0.0, -radius_m * (1 - np.cos(on_arc)))
     y = np.where(d < straight_m, d, straight_m + radius_m * np.sin(on_arc))
@@ -178,7 +179,7 @@ def test_bend_limit_caps_the_target_at_the_plans_lateral_acceleration():
     braking at 2.5 m/s^2 over those 15 m loses; a straight plan and the default gains are not limited."""
     car = VEHICLES["car"]
     on = TrajectoryTracker(car, gains_for(car, {"max_lateral_accel_m_s2": 2.0}))
-    first = 10.0 * TRAJECTORY_DT_S / 2
+    first = 10.0 * POINT_DT_S / 2
     assert on.curve_speed(arc_plan(20.0)) == pytest.approx(math.sqrt(40.0 + 2 * 2.5 * first), rel=0.01)
     ahead = on.curve_speed(arc_plan(20.0, straight_m=15.0))
     assert ahead == pytest.approx(math.sqrt(40.0 + 2 * 2.5 * 15.0), rel=0.05)
@@ -240,7 +241,7 @@ def test_a_plan_from_another_cameras_origin_is_not_driven_back_along(speed):
     lock."""
     tracker = TrajectoryTracker(VEHICLES["motorcycle"])
     assert tracker.gains.plan_origin_m < -1.0
-    t = np.arange(1, 23)[:, None] * TRAJECTORY_DT_S
+    t = np.arange(1, 23)[:, None] * POINT_DT_S
     v = max(speed, 3.0)
     straight = np.hstack([np.zeros((22, 1)), v * t, np.full((22, 1), v)])
     assert abs(tracker.act(straight, speed)[0]) < 1e-6
@@ -289,7 +290,7 @@ def test_trajectory_agent_drives_where_its_plan_says(checkpoints, side, sign):
     in the plan), or straight ahead, makes the vehicle pull away to about that speed and turn that way."""
     from agents.trajectory.output import TrajectoryOutput
 
-    t = TRAJECTORY_DT_S * np.arange(1, 23)
+    t = POINT_DT_S * np.arange(1, 23)
     radius = 25.0
     ang = 6.0 * t / radius
     x_right = -sign * radius * (1 - np.cos(ang))
@@ -327,7 +328,7 @@ def test_a_speed_model_sets_the_speed_and_the_first_model_the_path(checkpoints):
     traced slowest point is the speed model's."""
     from agents.trajectory.output import TrajectoryOutput
 
-    t = TRAJECTORY_DT_S * np.arange(1, 23)
+    t = POINT_DT_S * np.arange(1, 23)
     ang = 6.0 * t / 25.0
     arc = np.stack([-25.0 * (1 - np.cos(ang)), 25.0 * np.sin(ang), np.full_like(t, 6.0)], axis=1)
     slow = np.stack([np.zeros_like(t), 3.0 * t, np.full_like(t, 3.0)], axis=1)
@@ -354,7 +355,7 @@ def test_cautious_speed_lowers_the_plan_by_its_predicted_sigma(checkpoints):
     uncertainty is an error; a negative k is refused."""
     from agents.trajectory.output import TrajectoryOutput
 
-    t = TRAJECTORY_DT_S * np.arange(1, 23)
+    t = POINT_DT_S * np.arange(1, 23)
     plan = np.stack([np.zeros(22), 8.0 * t, np.full(22, 8.0)], 1)
     log_var = np.zeros((22, 3))
     log_var[:, 2] = 2 * np.log(np.linspace(0.5, 5.0, 22))  # sigma_v from 0.5 to 5 m/s
@@ -445,7 +446,7 @@ def test_control_agent_brake_rule_lets_the_car_pull_away(checkpoints, raw, appli
 
 
 def _straight_plan(v=8.0, x_right=0.0):
-    t = TRAJECTORY_DT_S * np.arange(1, 23)
+    t = POINT_DT_S * np.arange(1, 23)
     return np.stack([np.full_like(t, x_right), v * t, np.full_like(t, v)], axis=1)
 
 

@@ -29,7 +29,7 @@ braking) from its spec and its gains from ``TRACKER_GAINS``.
   the above.
 
 A trajectory is 22 points (x right [m], y forward [m], v [m/s]) in the body frame at the current step,
-``TRAJECTORY_DT_S`` apart (2 control steps at 15 Hz), as VTGNet predicts them. Its origin is the
+``POINT_DT_S`` apart (2 control steps at 15 Hz), as VTGNet predicts them. Its origin is the
 vehicle origin (the centre of the wheelbase on the ground).
 """
 
@@ -47,12 +47,10 @@ from vtg_gym.expert.longitudinal import SpeedController
 from vtg_gym.geometry import pure_pursuit
 from vtg_gym.vehicles.spec import CAR, MOTORCYCLE, VehicleSpec
 
-TRAJECTORY_DT_S = POINT_DT_S  # seconds between a plan's points
-
 
 def point_times(n: int) -> np.ndarray:
-    """The times [s] of a plan's ``n`` points after its origin: ``TRAJECTORY_DT_S``, 2 ``TRAJECTORY_DT_S``, ..."""
-    return TRAJECTORY_DT_S * np.arange(1, n + 1)
+    """The times [s] of a plan's ``n`` points after its origin: ``POINT_DT_S``, 2 ``POINT_DT_S``, ..."""
+    return POINT_DT_S * np.arange(1, n + 1)
 
 
 @dataclass(frozen=True)
@@ -160,8 +158,8 @@ class TrackerGains:
             raise ValueError(f"profile_decel_min_m_s2 must be >= 0 (inf: off), got {self.profile_decel_min_m_s2}")
         if not self.slowdown_decel_min_m_s2 >= 0:
             raise ValueError(f"slowdown_decel_min_m_s2 must be >= 0 (inf: off), got {self.slowdown_decel_min_m_s2}")
-        if not 0 < self.slowdown_from_s <= TRAJECTORY_DT_S * FUTURE_POINTS:
-            raise ValueError(f"slowdown_from_s must be in (0, {TRAJECTORY_DT_S * FUTURE_POINTS:.2f}] s (the plan's "
+        if not 0 < self.slowdown_from_s <= POINT_DT_S * FUTURE_POINTS:
+            raise ValueError(f"slowdown_from_s must be in (0, {POINT_DT_S * FUTURE_POINTS:.2f}] s (the plan's "
                              f"horizon), got {self.slowdown_from_s}")
         if not self.urgent_slowdown_m_s > 0:
             raise ValueError(f"urgent_slowdown_m_s must be > 0 (inf: off), got {self.urgent_slowdown_m_s}")

@@ -218,13 +218,13 @@ class TrainConfig:
         for name in ("epochs", "batch_size", "clip_len", "sample_stride", "stop_oversample", "turn_oversample"):
             if getattr(self, name) < 1:
                 raise ValueError(f"--{name.replace('_', '-')} must be >= 1, got {getattr(self, name)}")
-        if (self.freeze_trunk or self.frozen_trunk_bn) and registry.get(self.model).task != "trajectory":
+        task = registry.get(self.model).task
+        if (self.freeze_trunk or self.frozen_trunk_bn) and task != "trajectory":
             flag = "--freeze-trunk" if self.freeze_trunk else "--frozen-trunk-bn"
-            raise ValueError(f"{flag} applies to the trunks of trajectory models; {self.model} is a "
-                             f"{registry.get(self.model).task} model")
-        if self.stop_oversample > 1 and registry.get(self.model).task != "trajectory":
-            raise ValueError(f"--stop-oversample draws trajectory labels' stops; {self.model} is a "
-                             f"{registry.get(self.model).task} model (--turn-oversample serves every model)")
+            raise ValueError(f"{flag} applies to the trunks of trajectory models; {self.model} is a {task} model")
+        if self.stop_oversample > 1 and task != "trajectory":
+            raise ValueError(f"--stop-oversample draws trajectory labels' stops; {self.model} is a {task} model "
+                             "(--turn-oversample serves every model)")
         if self.batch_size < 2:
             raise ValueError("--batch-size must be >= 2 (batch norm needs two samples per branch)")
         if self.lr <= 0:

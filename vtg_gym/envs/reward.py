@@ -10,7 +10,7 @@ Per control step::
 and on the last step ``- collision`` (any collision), ``- off_route`` or ``+ goal``. Driving the route
 at the target speed earns about ``progress_per_m * target_speed * dt`` per step (0.74 at 40 km/h, 15 Hz).
 ``reward_terms`` gives each term apart (the env's ``info["reward_terms"]``, for RL users to inspect);
-``step_reward`` is their sum.
+``total_reward`` is their sum.
 """
 
 from __future__ import annotations
@@ -48,9 +48,3 @@ def total_reward(terms: dict[str, float]) -> float:
         r += terms["terminal"]
     return float(r)
 
-
-def step_reward(cfg: RewardConfig, progress_m: float, lane_offset_m: float, heading_error_rad: float,
-                speed_m_s: float, target_speed_m_s: float, outcome: str | None) -> float:
-    """The step's reward (the module docstring's formula)."""
-    return total_reward(reward_terms(cfg, progress_m, lane_offset_m, heading_error_rad, speed_m_s,
-                                     target_speed_m_s, outcome))
