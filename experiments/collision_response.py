@@ -10,7 +10,9 @@ time). The benchmark traces, per step, the speed and what a ``TrajectoryAgent`` 
 tracker applied. For each run and collision class this prints the medians over its collisions of
 the speed at impact and 1 and 2 s before, the plan's slowest point 1 and 2 s before, and the share of
 collisions whose plan asked for less than half the current speed, or whose tracker braked (above
-``--brake``), at any step within ``--window`` s before.
+``--brake``), at any step within ``--window`` s before. A run driven with a brake watch
+(``brake_checkpoint``: its trace has ``brake_p`` and ``brake_alarm``) also gets the share of collisions
+the watch alarmed before, within the window, and the median of its highest probability there.
 """
 
 from __future__ import annotations
@@ -61,9 +63,15 @@ def episode_response(ep: dict, window_s: float, brake_min: float) -> dict:
     brake = np.array([0.0 if x is None else x for x in tr["brake"]], float)
     end = t[-1]
     w = t >= end - window_s
-    return {"class": ep["collision"], "speed_m_s": float(v[-1]), "speed_1s": _at(t, v, end - 1), "speed_2s": _at(t, v, end - 2),
-            "plan_min_1s": _at(t, plan, end - 1), "plan_min_2s": _at(t, plan, end - 2),
-            "plan_slowed": bool(np.any(plan[w] < 0.5 * v[w])), "braked": bool(np.any(brake[w] > brake_min))}
+    out = {"class": ep["collision"], "speed_m_s": float(v[-1]), "speed_1s": _at(t, v, end - 1), "speed_2s": _at(t, v, end - 2),
+           "plan_min_1s": _at(t, plan, end - 1), "plan_min_2s": _at(t, plan, end - 2),
+           "plan_slowed": bool(np.any(plan[w] < 0.5 * v[w])), "braked": bool(np.any(brake[w] > brake_min))}
+    if "brake_alarm" in tr:  # a brake watch drove beside the plan
+        alarm = np.array([0.0 if x is None else x for x in tr["brake_alarm"]], float)
+        p = np.array([np.nan if x is None else x for x in tr["brake_p"]], float)
+        out["watch_alarmed"] = bool(np.any(alarm[w] > 0))
+        out["watch_p_max"] = float(np.nanmax(p[w])) if np.isfinite(p[w]).any() else float("nan")
+    return out
 
 
 def summarise(run: Path, window_s: float, brake_min: float) -> dict[str, dict]:
@@ -80,21 +88,30 @@ def summarise(run: Path, window_s: float, brake_min: float) -> dict[str, dict]:
             agg[k] = round(float(np.nanmedian([r[k] for r in rs])), 1)
         for k in ("plan_slowed", "braked"):
             agg[k] = round(float(np.mean([r[k] for r in rs])), 2)
+        if all("watch_alarmed" in r for r in rs):
+            agg["watch_alarmed"] = round(float(np.mean([r["watch_alarmed"] for r in rs])), 2)
+            agg["watch_p_max"] = round(float(np.nanmedian([r["watch_p_max"] for r in rs])), 2)
         out[cls] = agg
     return out
 
 
 def to_markdown(result: dict, cfg: CollisionResponseConfig) -> str:
+    watch = any("watch_alarmed" in a for classes in result.values() for a in classes.values())
     lines = ["# Before each collision: the plan's speed and the brake", "",
              f"Medians over the collisions of each class; `plan slowed`: share whose plan asked for under half "
              f"the current speed, `braked`: share whose tracker braked (> {cfg.brake}), within {cfg.window:g} s "
-             "before.", "",
+             "before." + (" `watch alarmed`: share whose brake watch alarmed in that window, and the median of "
+                          "its highest probability there." if watch else ""), "",
              "| run | class | collisions | speed at impact / -1 s / -2 s [m/s] | plan's slowest -1 s / -2 s [m/s] "
-             "| plan slowed | braked |", "|---|---|---|---|---|---|---|"]
+             "| plan slowed | braked |" + (" watch alarmed | watch's highest p |" if watch else ""),
+             "|---|---|---|---|---|---|---|" + ("---|---|" if watch else "")]
     for run, classes in result.items():
         for cls, a in classes.items():
-            lines.append(f"| {run} | {cls} | {a['collisions']} | {a['speed_m_s']:g} / {a['speed_1s']:g} / {a['speed_2s']:g} "
-                         f"| {a['plan_min_1s']:g} / {a['plan_min_2s']:g} | {a['plan_slowed']:.0%} | {a['braked']:.0%} |")
+            row = (f"| {run} | {cls} | {a['collisions']} | {a['speed_m_s']:g} / {a['speed_1s']:g} / {a['speed_2s']:g} "
+                   f"| {a['plan_min_1s']:g} / {a['plan_min_2s']:g} | {a['plan_slowed']:.0%} | {a['braked']:.0%} |")
+            if watch:
+                row += (f" {a['watch_alarmed']:.0%} | {a['watch_p_max']:g} |" if "watch_alarmed" in a else " - | - |")
+            lines.append(row)
     return "\n".join(lines) + "\n"
 
 

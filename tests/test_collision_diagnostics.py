@@ -40,6 +40,30 @@ def test_collision_response_tells_a_plan_that_never_slowed_from_one_that_did(tmp
     assert "| run | pedestrian | 1 | 10 / 10 / 10 |" in (tmp_path / "out" / "collision_response.md").read_text()
 
 
+def test_collision_response_reads_a_brake_watchs_trace(tmp_path):
+    n = 75
+    run = tmp_path / "watched"
+    _episode(run, "T-Dynamic", 0, "collision", "pedestrian", [10.0] * n, [9.5] * n, [0.0] * n)
+    ep = run / "episodes" / "T-Dynamic" / "ep_0000.json"
+    doc = json.loads(ep.read_text())
+    p = [0.1] * (n - 10) + [0.9] * 10  # it alarmed in the last 0.67 s, too late
+    doc["trace"].update(brake_p=[None] + p[1:], brake_alarm=[0.0] * (n - 10) + [1.0] * 10)
+    ep.write_text(json.dumps(doc))
+    _episode(run, "T-Dynamic", 1, "collision", "pedestrian", [10.0] * n, [9.5] * n, [0.0] * n)
+    doc1 = dict(doc, index=1)
+    doc1["trace"] = dict(doc["trace"], brake_p=[0.2] * n, brake_alarm=[0.0] * n)
+    (run / "episodes" / "T-Dynamic" / "ep_0001.json").write_text(json.dumps(doc1))
+    ped = summarise(run, 3.0, 0.05)["pedestrian"]
+    assert ped["watch_alarmed"] == 0.5 and ped["watch_p_max"] == pytest.approx(0.55)
+    plain = tmp_path / "plain"
+    _episode(plain, "T-Dynamic", 0, "collision", "pedestrian", [10.0] * n, [9.5] * n, [0.0] * n)
+    assert "watch_alarmed" not in summarise(plain, 3.0, 0.05)["pedestrian"]
+    assert response_main(["--run", str(run), str(plain), "--out", str(tmp_path / "out")]) == 0
+    md = (tmp_path / "out" / "collision_response.md").read_text()
+    assert "| watched | pedestrian | 2 | 10 / 10 / 10 | 9.5 / 9.5 | 0% | 0% | 50% | 0.55 |" in md
+    assert "| plain | pedestrian | 1 | 10 / 10 / 10 | 9.5 / 9.5 | 0% | 0% | - | - |" in md
+
+
 def test_collision_response_errors_name_the_problem(tmp_path, capsys):
     assert response_main(["--run", str(tmp_path)]) == 2
     assert "not a benchmark directory" in capsys.readouterr().err

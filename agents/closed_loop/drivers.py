@@ -23,10 +23,11 @@ from typing import Any
 import numpy as np
 import torch
 
+from agents.brake.watch import BrakeWatch
 from agents.closed_loop.plan_fusion import PlanFusion
 from agents.closed_loop.plan_signals import PlanJump, PlanSigma
 from agents.closed_loop.safe_stop import DECEL_M_S2, SafeStop
-from agents.closed_loop.tracker import TrajectoryTracker, YawRate, gains_for
+from agents.closed_loop.tracker import TrajectoryTracker, YawRate, gains_for, point_times
 from agents.data.frames import to_model_frames
 from agents.driving.build import PlannerOptions, build_planner, build_planner_beside
 from agents.registry import get as get_model
@@ -40,6 +41,12 @@ from vtg_gym.vehicles.spec import CAR
 #: The default ``plan_fusion_s`` [s]: on the 20-episode grid (seed 0) it reached the goal in 77 of 120
 #: episodes against 66 without (16 better, 5 worse); 1.0 s lagged in the car's turns (67).
 PLAN_FUSION_S = 0.3
+#: How hard the vehicle brakes along the plan's path while the brake watch alarms [m/s^2] (the expert's
+#: hardest planned braking, ``ExpertConfig.max_gate_decel_m_s2``).
+BRAKE_WATCH_DECEL_M_S2 = 6.0
+#: How long an alarm of the brake watch holds after its last alarming step [s]: a walker crossing a
+#: 3.5 m lane at 1.4 m/s is in the path for about 2.5 s; the watch alarms only above 1 m/s.
+BRAKE_WATCH_HOLD_S = 1.0
 
 
 class TrajectoryAgent:
@@ -92,6 +99,13 @@ class TrajectoryAgent:
         default ``PLAN_FUSION_S``, measured in ``experiments/results/plan_fusion/``).
     tracker: overrides of the tracker's gains for every vehicle (``TrackerGains`` field -> value, e.g.
         ``{"profile_decel_min_m_s2": 1.0}``) on top of ``TRACKER_GAINS``; an unknown name is an error.
+    brake_checkpoint: a brake watch (``agents.brake``: a classifier of "the expert brakes hard now" from
+        the camera) beside the plan; while it alarms, the vehicle brakes along the plan's path at
+        ``BRAKE_WATCH_DECEL_M_S2`` ('' = none).
+    brake_threshold: the watch's alarm threshold, a probability (0: the checkpoint's own, chosen on its
+        validation episodes).
+    brake_hold_s: an alarm keeps braking (and holds the vehicle at rest) this long after the watch last
+        alarmed [s] (``BRAKE_WATCH_HOLD_S``).
     """
 
     needs_camera = True
@@ -102,7 +116,14 @@ class TrajectoryAgent:
                  fused: bool | None = None, tracker: dict[str, float] | None = None, cautious_sigmas: float = 0.0,
                  speed_checkpoint: str = "", mc_dropout_samples: int = 0, plan_fusion_s: float = PLAN_FUSION_S,
                  ensemble_checkpoints: Sequence[str] = (), ensemble_drive: str = "first",
-                 safe_stop_spread_m: float = 0.0, safe_stop_max_hold_s: float = 0.0):
+                 safe_stop_spread_m: float = 0.0, safe_stop_max_hold_s: float = 0.0,
+                 brake_checkpoint: str = "", brake_threshold: float = 0.0,
+                 brake_hold_s: float = BRAKE_WATCH_HOLD_S):
+        if brake_threshold and not brake_checkpoint:
+            raise ValueError("brake_threshold sets the brake watch's threshold: pass brake_checkpoint too")
+        self.brake_watch = BrakeWatch.load(brake_checkpoint, float(brake_threshold),
+                                           float(brake_hold_s)) if brake_checkpoint else None
+        self.brake_alarm = False
         self.safe_stop = SafeStop(float(safe_stop_sigma_m), float(safe_stop_spread_m), self.SAFE_STOP_DECEL_M_S2,
                                   float(safe_stop_max_hold_s))
         if not cautious_sigmas >= 0:
@@ -146,6 +167,8 @@ class TrajectoryAgent:
         self.yaw_rate = YawRate(desc.dt_s)
         self.planner.reset()
         self.safe_stop.reset()
+        if self.brake_watch is not None:
+            self.brake_watch.reset()
         if self.speed_planner is not None:
             self.speed_planner.reset()
         self.plan_jump.reset()
@@ -182,6 +205,12 @@ class TrajectoryAgent:
         self.safe_stopping = self.safe_stop.update(uncertainty, spread, speed, self.tracker.dt_s)
         if self.safe_stopping:  # the plan's path, at speeds that brake to a stop along it
             speed_plan[:, 2] = self.safe_stop.speeds(speed, len(speed_plan))
+        if self.brake_watch is not None:
+            p = self.brake_watch.update(obs["image"], speed, int(obs["command"]))
+            self.brake_alarm = self.brake_watch.alarm(p, speed, self.tracker.dt_s)
+            if self.brake_alarm:  # the plan's path, braking hard along it
+                braking = np.maximum(speed - BRAKE_WATCH_DECEL_M_S2 * point_times(len(speed_plan)), 0.0)
+                speed_plan[:, 2] = np.minimum(speed_plan[:, 2], braking)
         turning = int(obs["command"]) in (Command.LEFT, Command.RIGHT)
         path = self.fusion.update(plan, x, y, yaw)
         self.last_action = self.tracker.act(path, speed, self.yaw_rate.update(yaw), speed_plan=speed_plan,
@@ -193,7 +222,9 @@ class TrajectoryAgent:
         x and y over all 22 points; ``sigma_lat_m``: of x over the first 1.5 s; ``sigma_v_m_s``: the
         speed's mean sigma over all 22 points [m/s]; with
         ``mc_dropout_samples``, ``mc_spread_m``: the spread of the dropout plans; with
-        ``ensemble_checkpoints``, ``ensemble_spread_m``: that of the ensemble's plans), how far the plan
+        ``ensemble_checkpoints``, ``ensemble_spread_m``: that of the ensemble's plans; with
+        ``brake_checkpoint``, ``brake_p``: the brake watch's probability, and ``brake_alarm``: whether
+        it brakes), how far the plan
         moved since the last step (``plan_jump_m``, ``agents.closed_loop.plan_signals``) and whether
         it safe-stops, and what the plan asks of the speed: its slowest point (``plan_min_speed_m_s``,
         the plan as the network gave it; the speed model's with ``speed_checkpoint``) and the brake the
@@ -207,6 +238,8 @@ class TrajectoryAgent:
                "brake": None if action is None else float(action[2])}
         if self.spread_signal:
             out[self.spread_signal] = self.planner.last_spread_m
+        if self.brake_watch is not None:
+            out["brake_p"], out["brake_alarm"] = self.brake_watch.last_p, float(self.brake_alarm)
         return out
 
 
