@@ -19,6 +19,7 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
+from agents.nn.frame_encoder import FrameEncoder
 from agents.nn.mobilenet_v2 import MobileNetV2
 from agents.nn.normalizer import ImageStandardizer
 from agents.trajectory.spec import COMMANDS
@@ -76,6 +77,20 @@ class BrakeNet(nn.Module):
         self.fc = nn.Sequential(nn.Linear(c * h * w + 1 + len(COMMANDS), cfg.hidden), nn.ReLU(inplace=True),
                                 nn.Linear(cfg.hidden, 1))
 
+    def take_trunk(self, source: nn.Module) -> None:
+        """Load the MobileNet-V2 trunk and the image normalisation of a trained model's frame encoder
+        (found as ``--init-trunk`` finds it: a frame planner, CILRS; VTGNet: its first branch's, the
+        branches of the released one share it)."""
+        encoders = [m for m in source.modules() if isinstance(m, FrameEncoder)]
+        if not encoders:
+            raise ValueError(f"{type(source).__name__} has no frame encoder to take a trunk from")
+        try:
+            self.trunk.load_state_dict(encoders[0].trunk.state_dict())
+        except RuntimeError as e:
+            raise ValueError(f"the frame encoder's trunk does not fit the brake watch's (width_mult "
+                             f"{self.config.width_mult}): {e}") from e
+        self.image_norm.set(source.image_norm.mean, source.image_norm.std)
+
     def freeze_trunk(self) -> None:
         """Keep the trunk (and the image normalisation) fixed: eval-mode batch norms, no gradients."""
         for p in self.trunk.parameters():
@@ -104,16 +119,3 @@ class BrakeNet(nn.Module):
         x = self.mix(torch.cat([self.reduce(now.float()), self.reduce(before.float())], dim=1)).flatten(1)
         extra = [speed.float().view(-1, 1) / SPEED_SCALE_M_S, F.one_hot(command, len(COMMANDS)).float()]
         return self.fc(torch.cat([x, *extra], dim=1)).squeeze(1)
-
-
-def trunk_state_from(frame_model: nn.Module) -> dict[str, torch.Tensor]:
-    """The trunk and image-normalisation weights of a trained model with a ``FrameEncoder`` (a frame
-    planner, CILRS; VTGNet: its first branch's), keyed for ``BrakeNet.load_state_dict(strict=False)``."""
-    encoder = getattr(frame_model, "encoder", None)
-    if encoder is None and hasattr(frame_model, "branches"):
-        encoder = frame_model.branches[0].encoder
-    if encoder is None or not hasattr(encoder, "trunk"):
-        raise ValueError(f"{type(frame_model).__name__} has no frame encoder to take a trunk from")
-    state = {f"trunk.{k}": v for k, v in encoder.trunk.state_dict().items()}
-    state.update({f"image_norm.{k}": v for k, v in frame_model.image_norm.state_dict().items()})
-    return state

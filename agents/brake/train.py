@@ -25,7 +25,7 @@ import torch.nn.functional as F
 
 from agents.brake.checkpoint import save_brake_net
 from agents.brake.labels import HORIZON_S, MIN_SPEED_M_S, SPEED_RATIO, brake_labels
-from agents.brake.model import BrakeNet, BrakeNetConfig, trunk_state_from
+from agents.brake.model import BrakeNet, BrakeNetConfig
 from agents.data.frames import as_tensor, cache_file, load_cached
 from agents.data.offline import EpisodeData, OfflineData
 from agents.dataclass_cli import add_dataclass_arguments, as_dict, build
@@ -185,7 +185,7 @@ def run(cfg: BrakeTrainConfig, log=print) -> Path:
     source, _ = load_model(cfg.trunk or released("frame_planner"))
     net = BrakeNet(BrakeNetConfig(source.config.input_height, source.config.input_width,
                                   float(source.config.width_mult), lag_steps=cfg.lag_steps))
-    net.load_state_dict(trunk_state_from(source), strict=False)
+    net.take_trunk(source)
     net.freeze_trunk()
     del source
     data = OfflineData(list(cfg.data), (net.config.input_height, net.config.input_width), seed=cfg.seed,
