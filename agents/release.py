@@ -25,6 +25,7 @@ RELEASED = {
     "cilrs": CHECKPOINT_DIR / "cilrs.pt",
     "cilrs_pp": CHECKPOINT_DIR / "cilrs_pp.pt",
     "frame_planner": CHECKPOINT_DIR / "frame_planner.pt",
+    "hazard_net": CHECKPOINT_DIR / "hazard_net.pt",
 }
 
 

@@ -12,7 +12,9 @@ the speed at impact and 1 and 2 s before, the plan's slowest point 1 and 2 s bef
 collisions whose plan asked for less than half the current speed, or whose tracker braked (above
 ``--brake``), at any step within ``--window`` s before. A run driven with a brake watch
 (``brake_checkpoint``: its trace has ``brake_p`` and ``brake_alarm``) also gets the share of collisions
-the watch alarmed before, within the window, and the median of its highest probability there.
+the watch alarmed before, within the window, and the median of its highest probability there; one
+driven with a hazard watch (``hazard``: ``hazard_m`` and ``hazard_alarm``) the share it saw a road user
+in the plan's corridor, and the share it alarmed, within the window.
 """
 
 from __future__ import annotations
@@ -71,6 +73,10 @@ def episode_response(ep: dict, window_s: float, brake_min: float) -> dict:
         p = np.array([np.nan if x is None else x for x in tr["brake_p"]], float)
         out["watch_alarmed"] = bool(np.any(alarm[w] > 0))
         out["watch_p_max"] = float(np.nanmax(p[w])) if np.isfinite(p[w]).any() else float("nan")
+    if "hazard_alarm" in tr:  # a hazard watch drove beside the plan
+        alarm = np.array([0.0 if x is None else x for x in tr["hazard_alarm"]], float)
+        out["hazard_seen"] = any(x is not None for x, ok in zip(tr["hazard_m"], w) if ok)
+        out["hazard_alarmed"] = bool(np.any(alarm[w] > 0))
     return out
 
 
@@ -91,26 +97,35 @@ def summarise(run: Path, window_s: float, brake_min: float) -> dict[str, dict]:
         if all("watch_alarmed" in r for r in rs):
             agg["watch_alarmed"] = round(float(np.mean([r["watch_alarmed"] for r in rs])), 2)
             agg["watch_p_max"] = round(float(np.nanmedian([r["watch_p_max"] for r in rs])), 2)
+        for k in ("hazard_seen", "hazard_alarmed"):
+            if all(k in r for r in rs):
+                agg[k] = round(float(np.mean([r[k] for r in rs])), 2)
         out[cls] = agg
     return out
 
 
 def to_markdown(result: dict, cfg: CollisionResponseConfig) -> str:
     watch = any("watch_alarmed" in a for classes in result.values() for a in classes.values())
+    hazard = any("hazard_alarmed" in a for classes in result.values() for a in classes.values())
     lines = ["# Before each collision: the plan's speed and the brake", "",
              f"Medians over the collisions of each class; `plan slowed`: share whose plan asked for under half "
              f"the current speed, `braked`: share whose tracker braked (> {cfg.brake}), within {cfg.window:g} s "
              "before." + (" `watch alarmed`: share whose brake watch alarmed in that window, and the median of "
-                          "its highest probability there." if watch else ""), "",
+                          "its highest probability there." if watch else "")
+             + (" `hazard seen` / `hazard alarmed`: share whose hazard watch saw a road user in the plan's "
+                "corridor / alarmed in that window." if hazard else ""), "",
              "| run | class | collisions | speed at impact / -1 s / -2 s [m/s] | plan's slowest -1 s / -2 s [m/s] "
-             "| plan slowed | braked |" + (" watch alarmed | watch's highest p |" if watch else ""),
-             "|---|---|---|---|---|---|---|" + ("---|---|" if watch else "")]
+             "| plan slowed | braked |" + (" watch alarmed | watch's highest p |" if watch else "")
+             + (" hazard seen | hazard alarmed |" if hazard else ""),
+             "|---|---|---|---|---|---|---|" + ("---|---|" if watch else "") + ("---|---|" if hazard else "")]
     for run, classes in result.items():
         for cls, a in classes.items():
             row = (f"| {run} | {cls} | {a['collisions']} | {a['speed_m_s']:g} / {a['speed_1s']:g} / {a['speed_2s']:g} "
                    f"| {a['plan_min_1s']:g} / {a['plan_min_2s']:g} | {a['plan_slowed']:.0%} | {a['braked']:.0%} |")
             if watch:
                 row += (f" {a['watch_alarmed']:.0%} | {a['watch_p_max']:g} |" if "watch_alarmed" in a else " - | - |")
+            if hazard:
+                row += (f" {a['hazard_seen']:.0%} | {a['hazard_alarmed']:.0%} |" if "hazard_alarmed" in a else " - | - |")
             lines.append(row)
     return "\n".join(lines) + "\n"
 

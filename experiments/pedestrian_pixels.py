@@ -82,6 +82,7 @@ class Scene:
     def __init__(self, seed: int):
         import gymnasium as gym
 
+        self.seed = seed
         import vtg_gym  # noqa: F401  (registers the envs)
 
         self.env = gym.make("vtg_gym/Drive-v0", traffic="dynamic", town="Town01", vehicle="car")
@@ -138,39 +139,48 @@ class Scene:
         self.env.close()
 
 
+def straight_scenes(first_seed: int, count: int, metres: float):
+    """Yield ``Scene`` s of the first ``count`` episodes from seed ``first_seed`` on whose road ahead is
+    straight for ``metres``, each closed once the caller is done with it (its ``seed`` is ``scene.seed``).
+    ValueError if 50 seeds a scene do not hold that many."""
+    found, seed = 0, first_seed
+    while found < count:
+        if seed > first_seed + 50 * count:
+            raise ValueError(f"found {found} of {count} episodes starting on a straight road within seeds "
+                             f"{first_seed}..{seed}")
+        scene = Scene(seed)
+        try:
+            if scene.straight_for(metres):
+                found += 1
+                yield scene
+        finally:
+            scene.close()
+            seed += 1
+
+
 def measure(cfg: PedestrianPixelsConfig) -> dict:
     """Per distance and size: mean pixels / height / width over the scenes, and contrast per weather."""
     sizes = {s: parse_size(s) for s in cfg.sizes}
     rows: dict[str, list[dict]] = {}
-    used, seed = [], cfg.seed
-    while len(used) < cfg.episodes:
-        if seed > cfg.seed + 50 * cfg.episodes:
-            raise RuntimeError(f"found {len(used)} of {cfg.episodes} episodes starting on a straight road "
-                               f"within seeds {cfg.seed}..{seed}")
-        scene = Scene(seed)
-        try:
-            if not scene.straight_for(max(cfg.distances) + 10.0):
-                continue
-            used.append(seed)
+    used = []
+    for scene in straight_scenes(cfg.seed, cfg.episodes, max(cfg.distances) + 10.0):
+        used.append(scene.seed)
+        scene.place(None)
+        empty, pose = scene.frame()
+        empty_img = {w: scene.weathered(empty, pose, w) for w in cfg.weathers}
+        for d in cfg.distances:
+            scene.place(d)
+            full, _ = scene.frame()
             scene.place(None)
-            empty, pose = scene.frame()
-            empty_img = {w: scene.weathered(empty, pose, w) for w in cfg.weathers}
-            for d in cfg.distances:
-                scene.place(d)
-                full, _ = scene.frame()
-                scene.place(None)
-                mask = (np.abs(full.depth_m - empty.depth_m) > 0.05).astype(np.float32)
-                for name, size in sizes.items():
-                    m = resize(mask, size)
-                    row = {"seed": seed, "distance_m": d, "size": name, **footprint(m)}
-                    on = m >= 0.5
-                    for w in cfg.weathers:
-                        diff = np.abs(resize(scene.weathered(full, pose, w), size) - resize(empty_img[w], size))
-                        row[f"contrast_{w}"] = round(float(diff[on].mean()), 1) if on.any() else 0.0
-                    rows.setdefault(f"{name}@{d:g}", []).append(row)
-        finally:
-            scene.close()
-            seed += 1
+            mask = (np.abs(full.depth_m - empty.depth_m) > 0.05).astype(np.float32)
+            for name, size in sizes.items():
+                m = resize(mask, size)
+                row = {"seed": scene.seed, "distance_m": d, "size": name, **footprint(m)}
+                on = m >= 0.5
+                for w in cfg.weathers:
+                    diff = np.abs(resize(scene.weathered(full, pose, w), size) - resize(empty_img[w], size))
+                    row[f"contrast_{w}"] = round(float(diff[on].mean()), 1) if on.any() else 0.0
+                rows.setdefault(f"{name}@{d:g}", []).append(row)
     table = []
     for key, rs in rows.items():
         agg = {"size": rs[0]["size"], "distance_m": rs[0]["distance_m"]}

@@ -55,7 +55,7 @@ def test_a_wheel_installed_outside_the_checkout_finds_its_assets(tmp_path):
     names = zipfile.ZipFile(wheel).namelist()
     for needed in ("vtg_gym/assets/towns/Town01.json", "vtg_gym/assets/towns/Town02.json",
                    "vtg_gym/assets/vehicles/car.urdf", "vtg_gym/assets/vehicles/motorcycle.urdf",
-                   *(f"agents/checkpoints/{name}.pt" for name in ("vtgnet", "cilrs", "cilrs_pp", "frame_planner"))):
+                   *(f"agents/checkpoints/{name}.pt" for name in ("vtgnet", "cilrs", "cilrs_pp", "frame_planner", "hazard_net"))):
         assert needed in names
     assert any(n.endswith(".dist-info/licenses/LICENSE") for n in names), "the wheel ships the MIT license"
     site = tmp_path / "site"
@@ -71,4 +71,4 @@ def test_a_wheel_installed_outside_the_checkout_finds_its_assets(tmp_path):
                          text=True).stdout.split("\n")
     assert out[0].startswith(str(site)) and out[1] == str(site / "vtg_gym" / "assets"), out
     assert out[2] == "['Town01', 'Town02']" and out[3] == "True True", out
-    assert out[4] == f"{site / 'agents' / 'checkpoints'} 4", out
+    assert out[4] == f"{site / 'agents' / 'checkpoints'} 5", out

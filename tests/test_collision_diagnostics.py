@@ -192,3 +192,21 @@ def test_reaction_time_errors_name_the_problem(tmp_path, capsys):
     with pytest.raises(SystemExit):
         main(["--run", str(tmp_path), "--classes", "static"])
     assert "--classes takes one or more of ['pedestrian', 'vehicle'], got ['static']" in capsys.readouterr().err
+
+
+def test_collision_response_reads_a_hazard_watchs_trace(tmp_path):
+    n = 75  # 5 s at 15 Hz; the window is the last 2 s (30 steps)
+    run = tmp_path / "hazard"
+    for i, (seen_at, alarm_at) in enumerate(((n - 20, n - 5), (n - 60, None))):
+        _episode(run, "T-Dynamic", i, "collision", "pedestrian", [10.0] * n, [9.5] * n, [0.0] * n)
+        ep = run / "episodes" / "T-Dynamic" / f"ep_{i:04d}.json"
+        doc = json.loads(ep.read_text())
+        seen = [None if k < seen_at or k > seen_at + 5 else 8.0 for k in range(n)]  # seen for 6 steps
+        alarm = [1.0 if alarm_at is not None and k >= alarm_at else 0.0 for k in range(n)]
+        doc["trace"].update(hazard_m=seen, hazard_alarm=alarm)
+        ep.write_text(json.dumps(doc))
+    ped = summarise(run, 2.0, 0.05)["pedestrian"]
+    assert ped["hazard_seen"] == 0.5 and ped["hazard_alarmed"] == 0.5  # the second was seen 4 s before: outside
+    assert response_main(["--run", str(run), "--window", "2", "--out", str(tmp_path / "out")]) == 0
+    md = (tmp_path / "out" / "collision_response.md").read_text()
+    assert "hazard seen | hazard alarmed |" in md and "| 50% | 50% |" in md

@@ -118,6 +118,7 @@ AGENTS: dict[str, str] = {
     # Learned agents live in ``agents/`` (the ``agents`` extra); imported only when asked for.
     "trajectory": "agents.closed_loop:TrajectoryAgent",  # any trajectory-model checkpoint, tracked by a PID
     "vtgnet": "agents.closed_loop:TrajectoryAgent",  # the same agent; default: the released VTGNet
+    "vtgnet_hazard": "agents.closed_loop:vtgnet_hazard_agent",  # the released VTGNet and hazard watch (AEB)
     "frame_planner": "agents.closed_loop:frame_planner_agent",  # the same; default: the released frame planner
     "cilrs": "agents.closed_loop:ControlAgent",  # any CILRS / CILRS++ checkpoint: end-to-end control
     "cilrs_pp": "agents.closed_loop:cilrs_pp_agent",  # the same; default: the released CILRS++

@@ -16,7 +16,7 @@ import math
 import sys
 import time
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -28,57 +28,37 @@ from agents.brake.labels import HORIZON_S, MIN_SPEED_M_S, SPEED_RATIO, brake_lab
 from agents.brake.model import BrakeNet, BrakeNetConfig
 from agents.data.frames import as_tensor, cache_file, load_cached
 from agents.data.offline import EpisodeData, OfflineData
-from agents.dataclass_cli import add_dataclass_arguments, as_dict, build
+from agents.dataclass_cli import as_dict
 from agents.release import released
 from agents.train.checkpoint import atomic_save, load_model, state_digest
 from agents.train.csv_log import CsvLog
+from agents.train.run_dir import RunDirConfig, prepare_out_dir, training_main
 
 #: Brake samples weigh at most this many times a moving one without braking.
 MAX_POS_WEIGHT = 20.0
 
 
 @dataclass
-class BrakeTrainConfig:
+class BrakeTrainConfig(RunDirConfig):
     """Train the brake watch on expert-labelled driving (``python -m vtg_gym.collect``)."""
 
-    data: tuple[str, ...] = field(default=())
-    """Dataset directories (expert and DAgger collections), split 7:1:2 by episode each."""
-    out: str = ""
-    """Directory for last.pt, best.pt and log.csv."""
     trunk: str = ""
     """A trained model whose frame encoder's trunk the watch keeps fixed ('' = the released frame planner,
     whose trunk the released VTGNet's branches share)."""
-    epochs: int = 6
-    """Passes over the train split's moving samples."""
     batch_size: int = 256
     """Samples per step."""
-    lr: float = 1e-3
-    """Adam learning rate."""
-    weight_decay: float = 1e-4
-    """Adam's L2 weight decay."""
     lag_steps: int = 4
     """The earlier frame is this many control steps (1/15 s) before the current one."""
     horizon_s: float = HORIZON_S
     """Label: the expert's planned speed this far ahead [s] ..."""
     speed_ratio: float = SPEED_RATIO
     """... is at most this share of the current speed: a brake sample."""
-    seed: int = 0
-    """Seed of the split, the initialisation and the sample order."""
-    threads: int = 2
-    """Torch threads."""
-    resume: bool = False
-    """Continue from OUT/last.pt (the same options)."""
 
     def __post_init__(self) -> None:
-        if not self.data:
-            raise ValueError("--data names at least one dataset directory")
-        if not self.out:
-            raise ValueError("--out names the directory for the checkpoints")
-        for name in ("epochs", "batch_size", "lag_steps", "threads"):
+        super().__post_init__()
+        for name in ("batch_size", "lag_steps"):
             if getattr(self, name) < 1:
                 raise ValueError(f"{name} must be >= 1, got {getattr(self, name)}")
-        if not self.lr > 0:
-            raise ValueError(f"lr must be > 0, got {self.lr}")
 
 
 @dataclass
@@ -176,12 +156,7 @@ def run(cfg: BrakeTrainConfig, log=print) -> Path:
     torch.manual_seed(cfg.seed)
     torch.set_num_threads(cfg.threads)
     out = Path(cfg.out)
-    last = out / "last.pt"
-    if out.exists() and any(out.iterdir()) and not cfg.resume:
-        raise FileExistsError(f"{out} is not empty: pass --resume to continue it, or another --out")
-    if cfg.resume and not last.is_file():
-        raise FileNotFoundError(f"--resume: no {last} to continue")
-    out.mkdir(parents=True, exist_ok=True)
+    last = prepare_out_dir(out, cfg.resume)
     source, _ = load_model(cfg.trunk or released("frame_planner"))
     net = BrakeNet(BrakeNetConfig(source.config.input_height, source.config.input_width,
                                   float(source.config.width_mult), lag_steps=cfg.lag_steps))
@@ -249,17 +224,7 @@ def run(cfg: BrakeTrainConfig, log=print) -> Path:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    import argparse
-
-    parser = argparse.ArgumentParser(prog="python -m agents.brake.train", description=(__doc__ or "").split("\n\n")[1])
-    add_dataclass_arguments(parser, BrakeTrainConfig)
-    cfg = build(BrakeTrainConfig, parser.parse_args(argv), parser)
-    try:
-        print(f"best: {run(cfg)}")
-    except (FileExistsError, FileNotFoundError, ValueError) as e:
-        print(f"error: {e}", file=sys.stderr)
-        return 2
-    return 0
+    return training_main(BrakeTrainConfig, run, "python -m agents.brake.train", __doc__, argv)
 
 
 if __name__ == "__main__":

@@ -30,6 +30,8 @@ from agents.closed_loop.safe_stop import DECEL_M_S2, SafeStop
 from agents.closed_loop.tracker import TrajectoryTracker, YawRate, gains_for, point_times
 from agents.data.frames import to_model_frames
 from agents.driving.build import PlannerOptions, build_planner, build_planner_beside
+from agents.dataclass_cli import from_dict
+from agents.hazard.watch import HazardWatch, HazardWatchOptions
 from agents.registry import get as get_model
 from agents.release import released
 from agents.train.checkpoint import load_model
@@ -106,6 +108,10 @@ class TrajectoryAgent:
         validation episodes).
     brake_hold_s: an alarm keeps braking (and holds the vehicle at rest) this long after the watch last
         alarmed [s] (``BRAKE_WATCH_HOLD_S``).
+    hazard: the hazard watch (``agents.hazard``: a network that finds the walkers and vehicles in the
+        camera image, and a rule that brakes while one stands in the plan's path nearer than the vehicle
+        needs to stop), as ``HazardWatchOptions`` keys, e.g. ``{"checkpoint": "runs/hazard/best.pt"}``;
+        while it alarms, the vehicle brakes along the plan's path at ``BRAKE_WATCH_DECEL_M_S2`` (None: off).
     """
 
     needs_camera = True
@@ -118,7 +124,9 @@ class TrajectoryAgent:
                  ensemble_checkpoints: Sequence[str] = (), ensemble_drive: str = "first",
                  safe_stop_spread_m: float = 0.0, safe_stop_max_hold_s: float = 0.0,
                  brake_checkpoint: str = "", brake_threshold: float = 0.0,
-                 brake_hold_s: float = BRAKE_WATCH_HOLD_S):
+                 brake_hold_s: float = BRAKE_WATCH_HOLD_S, hazard: dict[str, Any] | None = None):
+        self.hazard_watch = HazardWatch.load(from_dict(HazardWatchOptions, dict(hazard), what="hazard")) \
+            if hazard is not None else None
         if brake_threshold and not brake_checkpoint:
             raise ValueError("brake_threshold sets the brake watch's threshold: pass brake_checkpoint too")
         self.brake_watch = BrakeWatch.load(brake_checkpoint, float(brake_threshold),
@@ -169,6 +177,8 @@ class TrajectoryAgent:
         self.safe_stop.reset()
         if self.brake_watch is not None:
             self.brake_watch.reset()
+        if self.hazard_watch is not None:
+            self.hazard_watch.reset(desc)
         if self.speed_planner is not None:
             self.speed_planner.reset()
         self.plan_jump.reset()
@@ -208,9 +218,11 @@ class TrajectoryAgent:
         if self.brake_watch is not None:
             p = self.brake_watch.update(obs["image"], speed, int(obs["command"]))
             self.brake_alarm = self.brake_watch.alarm(p, speed, self.tracker.dt_s)
-            if self.brake_alarm:  # the plan's path, braking hard along it
-                braking = np.maximum(speed - BRAKE_WATCH_DECEL_M_S2 * point_times(len(speed_plan)), 0.0)
-                speed_plan[:, 2] = np.minimum(speed_plan[:, 2], braking)
+        if self.hazard_watch is not None:
+            self.hazard_watch.update(obs["image"], plan[:, :2], speed, self.tracker.dt_s)
+        if self.brake_alarm or (self.hazard_watch is not None and self.hazard_watch.last_alarm):
+            braking = np.maximum(speed - BRAKE_WATCH_DECEL_M_S2 * point_times(len(speed_plan)), 0.0)
+            speed_plan[:, 2] = np.minimum(speed_plan[:, 2], braking)  # the plan's path, braking hard along it
         turning = int(obs["command"]) in (Command.LEFT, Command.RIGHT)
         path = self.fusion.update(plan, x, y, yaw)
         self.last_action = self.tracker.act(path, speed, self.yaw_rate.update(yaw), speed_plan=speed_plan,
@@ -224,7 +236,8 @@ class TrajectoryAgent:
         ``mc_dropout_samples``, ``mc_spread_m``: the spread of the dropout plans; with
         ``ensemble_checkpoints``, ``ensemble_spread_m``: that of the ensemble's plans; with
         ``brake_checkpoint``, ``brake_p``: the brake watch's probability, and ``brake_alarm``: whether
-        it brakes), how far the plan
+        it brakes; with ``hazard``, ``hazard_m``: the nearest road user in the plan's corridor ahead of
+        the front [m], and ``hazard_alarm``: whether the hazard watch brakes), how far the plan
         moved since the last step (``plan_jump_m``, ``agents.closed_loop.plan_signals``) and whether
         it safe-stops, and what the plan asks of the speed: its slowest point (``plan_min_speed_m_s``,
         the plan as the network gave it; the speed model's with ``speed_checkpoint``) and the brake the
@@ -240,6 +253,8 @@ class TrajectoryAgent:
             out[self.spread_signal] = self.planner.last_spread_m
         if self.brake_watch is not None:
             out["brake_p"], out["brake_alarm"] = self.brake_watch.last_p, float(self.brake_alarm)
+        if self.hazard_watch is not None:
+            out["hazard_m"], out["hazard_alarm"] = self.hazard_watch.last_distance_m, float(self.hazard_watch.last_alarm)
         return out
 
 
@@ -283,6 +298,13 @@ def frame_planner_agent(checkpoint: str = "", threads: int = 1) -> TrajectoryAge
     """``--agent frame_planner``: a TrajectoryAgent whose default checkpoint is the released frame
     planner (one frame, the speed and the command -> the expert's plan; no uncertainty)."""
     return TrajectoryAgent(checkpoint, threads, release="frame_planner")
+
+
+def vtgnet_hazard_agent(hazard: dict[str, Any] | None = None, **kwargs: Any) -> TrajectoryAgent:
+    """``--agent vtgnet_hazard``: the released VTGNet with the hazard watch beside its plan (the released
+    hazard network and ``HazardWatchOptions``' defaults; ``hazard`` overrides them). Any other keyword is
+    ``TrajectoryAgent``'s."""
+    return TrajectoryAgent(hazard=dict(hazard or {}), **kwargs)
 
 
 def cilrs_pp_agent(checkpoint: str = "", threads: int = 1) -> ControlAgent:

@@ -130,10 +130,15 @@ class OfflineData:
         """Semantic labels of episode ``index`` pooled onto the frame size's stride-8 grid, uint8 [T,h,w]
         (loaded once, then kept); ValueError if it was recorded without them."""
         ep = self.episodes[index]
-        if ep.semantic is not None:
-            return ep.semantic
-        if self.frame_size is None:
-            raise ValueError("this OfflineData was opened without a frame size")
+        if ep.semantic is None:
+            if self.frame_size is None:
+                raise ValueError("this OfflineData was opened without a frame size")
+            ep.semantic = self.read_semantic(index, semantic_grid(*self.frame_size))
+        return ep.semantic
+
+    def read_semantic(self, index: int, grid: tuple[int, int]) -> torch.Tensor:
+        """Semantic labels of episode ``index`` pooled onto any ``grid`` (h, w), uint8 [T,h,w], through
+        the episode's cache (not kept); ValueError if it was recorded without them."""
         ds, i = self._where[index]
         path = ds.path(i)
 
@@ -144,8 +149,7 @@ class OfflineData:
                                  "python -m vtg_gym.collect --semantic")
             return ep["semantic"]
 
-        ep.semantic = cached_semantic(path, read, semantic_grid(*self.frame_size))
-        return ep.semantic
+        return cached_semantic(path, read, grid)
 
     def episode_file(self, index: int):
         """The dataset file episode ``index`` was read from."""

@@ -57,13 +57,14 @@ def cached_semantic(episode_file: str | os.PathLike, read_labels: Callable[[], n
 
 
 def class_weights(pooled: list[np.ndarray] | list[torch.Tensor], power: float = 0.5,
-                  max_weight: float = 20.0) -> torch.Tensor:
+                  max_weight: float = 20.0, num_classes: int = NUM_CLASSES) -> torch.Tensor:
     """Loss weight [K] per class from the pooled training labels: ``share ** -power``, scaled so that
     the average cell weighs 1, at most ``max_weight`` (a class that never occurs gets ``max_weight``):
-    rare classes (pedestrians are about 1% of the cells) count for more without drowning the rest."""
-    counts = torch.zeros(NUM_CLASSES, dtype=torch.float64)
+    rare classes (pedestrians are about 1% of the cells) count for more without drowning the rest.
+    ``num_classes``: the number of class ids (``SEMANTIC_CLASSES``' by default)."""
+    counts = torch.zeros(num_classes, dtype=torch.float64)
     for p in pooled:
-        counts += torch.bincount(torch.as_tensor(np.asarray(p)).reshape(-1).long(), minlength=NUM_CLASSES).double()
+        counts += torch.bincount(torch.as_tensor(np.asarray(p)).reshape(-1).long(), minlength=num_classes).double()
     if counts.sum() == 0:
         raise ValueError("no semantic labels to weigh the classes by")
     share = counts / counts.sum()
